@@ -1,0 +1,71 @@
+"""The `miclic` command: thin sub-commands over the library (run, sweep, crosscheck, reproduce, bench).
+
+Each sub-command lives in `miclic/commands/<name>.py` with `add_arguments(parser)` and
+`main(args) -> int`; solvers are imported only when their command runs. Bad input
+(`ScenarioError`) is printed as one line and exits with status 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+
+from .errors import ScenarioError
+
+COMMANDS = {
+    "run": "run a scenario (one or the four paper cases) and write summary, history and figures",
+    "sweep": "run a design-space sweep and write Parquet results, envelope tables and figures",
+    "crosscheck": "compare the TMM solver with the Exudyn and Kane references, quantity by quantity",
+    "reproduce": "regenerate the paper's figures and numbers into docs/REPRODUCTION.md",
+    "bench": "measure TMM throughput (runs per second, ns per segment-stage, compile time)",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="miclic", description="Mine Clearing Line Charge flight simulation.")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
+    parser.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, help_text in COMMANDS.items():
+        module = _command_module(name)
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        if module is not None:
+            module.add_arguments(p)
+    return parser
+
+
+def _command_module(name: str):
+    try:
+        return importlib.import_module(f"miclic.commands.{name}")
+    except ModuleNotFoundError as exc:
+        if exc.name == f"miclic.commands.{name}":
+            return None
+        raise
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    level = logging.WARNING if args.quiet else (logging.INFO if args.verbose <= 1 else logging.DEBUG)
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
+    if args.command is None:
+        parser.print_help()
+        return 0
+    module = _command_module(args.command)
+    if module is None:
+        print(f"miclic {args.command}: not available in this version", file=sys.stderr)
+        return 2
+    try:
+        return int(module.main(args) or 0)
+    except ScenarioError as exc:
+        print(f"miclic {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"miclic {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

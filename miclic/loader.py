@@ -1,0 +1,223 @@
+"""Scenarios from TOML files, and dotted-key overrides (`line.sections[0].linear_mass=6.5`).
+
+TOML layout: top-level `name` and `kind`, then one table per noun of `miclic.scenario`
+(`[rocket]`, `[thrust]`, `[[line.sections]]`, ...). `[thrust]` holds exactly one of
+`case = 1..4 | "regressive"`, `table = [[t_s, F_N], ...]` or `eng = "motor.eng"` (relative to
+the TOML file). Unknown keys are errors that name the key and list the allowed ones.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import re
+import tomllib
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+from .errors import ScenarioError
+from .scenario import (Arrest, Environment, Ground, Integration, Launch, Line, LineSection, Outputs,
+                       PullOut, Rocket, RocketAero, Scenario)
+from .thrust import ThrustCurve
+
+SECTION_TYPES = {
+    "environment": Environment, "rocket": Rocket, "rocket_aero": RocketAero, "ground": Ground,
+    "pullout": PullOut, "arrest": Arrest, "launch": Launch, "integration": Integration, "outputs": Outputs,
+}
+THRUST_KEYS = ("case", "table", "eng")
+
+
+def shipped_scenarios() -> list[str]:
+    """Names of the scenarios shipped in miclic/scenarios (without .toml)."""
+    root = resources.files("miclic") / "scenarios"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml") and not p.name.startswith("sweep"))
+
+
+def resolve_scenario_path(name_or_path: str | Path) -> Path:
+    """A shipped scenario name ('paper_2019') or a path to a TOML file."""
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ScenarioError(f"scenario = '{text}' is invalid: no such file")
+        return path
+    shipped = resources.files("miclic") / "scenarios" / f"{text}.toml"
+    if shipped.is_file():
+        return Path(str(shipped))
+    raise ScenarioError(f"scenario = '{text}' is invalid: must be a TOML file or one of {', '.join(shipped_scenarios())}")
+
+
+def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scenario:
+    """Load a shipped scenario or a TOML file, then apply dotted-key overrides."""
+    path = resolve_scenario_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"scenario file '{path}' is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ScenarioError(f"scenario file '{path}' cannot be read: {exc.strerror}") from None
+    scenario = scenario_from_dict(data, base_dir=path.parent)
+    return apply_overrides(scenario, overrides or {}, base_dir=Path.cwd())
+
+
+def scenario_from_dict(data: Mapping[str, Any], base_dir: Path | None = None) -> Scenario:
+    """Build a Scenario from the parsed TOML tables (missing tables take their defaults)."""
+    data = dict(data)
+    allowed = ("name", "kind", "thrust", "line", *SECTION_TYPES)
+    _reject_unknown(data, allowed, "scenario")
+    kwargs: dict[str, Any] = {}
+    for key in ("name", "kind"):
+        if key in data:
+            kwargs[key] = data[key]
+    for key, cls in SECTION_TYPES.items():
+        if key in data:
+            kwargs[key] = _build(cls, data[key], key)
+    if "thrust" in data:
+        kwargs["thrust"] = thrust_from_spec(data["thrust"], base_dir)
+    if "line" in data:
+        kwargs["line"] = _line_from_dict(data["line"])
+    return Scenario(**kwargs)
+
+
+def thrust_from_spec(spec: Any, base_dir: Path | None = None) -> ThrustCurve:
+    """A ThrustCurve from `{case = ...}`, `{table = [...]}` or `{eng = "file"}`."""
+    if isinstance(spec, ThrustCurve):
+        return spec
+    if not isinstance(spec, Mapping):
+        raise ScenarioError(f"thrust = {spec!r} is invalid: must be a table with one of {', '.join(THRUST_KEYS)}")
+    _reject_unknown(spec, (*THRUST_KEYS, "name"), "thrust")
+    given = [k for k in THRUST_KEYS if k in spec]
+    if len(given) != 1:
+        raise ScenarioError(f"thrust = {dict(spec)!r} is invalid: must give exactly one of {', '.join(THRUST_KEYS)}")
+    key = given[0]
+    if key == "case":
+        return ThrustCurve.paper_case(spec["case"])
+    if key == "table":
+        return ThrustCurve.table(spec["table"], name=spec.get("name", "table"))
+    eng = Path(spec["eng"])
+    if not eng.is_absolute() and base_dir is not None:
+        eng = base_dir / eng
+    return ThrustCurve.from_eng(eng)
+
+
+def _line_from_dict(spec: Any) -> Line:
+    if not isinstance(spec, Mapping):
+        raise ScenarioError(f"line = {spec!r} is invalid: must be a table")
+    spec = dict(spec)
+    field_names = [f.name for f in dataclasses.fields(Line)]
+    _reject_unknown(spec, field_names, "line")
+    if "sections" in spec:
+        secs = spec["sections"]
+        if not isinstance(secs, list) or not secs:
+            raise ScenarioError(f"line.sections = {secs!r} is invalid: must be a non-empty array of tables")
+        spec["sections"] = tuple(_build(LineSection, s, f"line.sections[{k}]") for k, s in enumerate(secs))
+    return Line(**spec)
+
+
+def _build(cls, spec: Any, where: str):
+    if isinstance(spec, cls):
+        return spec
+    if not isinstance(spec, Mapping):
+        raise ScenarioError(f"{where} = {spec!r} is invalid: must be a table")
+    _reject_unknown(spec, [f.name for f in dataclasses.fields(cls)], where)
+    spec = {k: (tuple(v) if isinstance(v, list) else v) for k, v in spec.items()}
+    try:
+        return cls(**spec)
+    except ScenarioError as exc:
+        # LineSection only knows it is "some section": name the one it is.
+        raise ScenarioError(str(exc).replace("line.sections[]", where)) from None
+
+
+def _reject_unknown(spec: Mapping, allowed, where: str) -> None:
+    for key in spec:
+        if key not in allowed:
+            raise ScenarioError(f"{where}.{key} = {spec[key]!r} is invalid: unknown key; allowed keys are {', '.join(allowed)}"
+                                if where != "scenario" else
+                                f"{key} = {spec[key]!r} is invalid: unknown top-level key; allowed keys are {', '.join(allowed)}")
+
+
+# -- dotted-key overrides -----------------------------------------------------------------------
+
+_TOKEN = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)|\[(\d+)\]")
+
+
+def parse_key(key: str) -> list[str | int]:
+    """'line.sections[0].linear_mass' -> ['line', 'sections', 0, 'linear_mass']."""
+    tokens: list[str | int] = []
+    for part in key.split("."):
+        pos = 0
+        if not part:
+            raise ScenarioError(f"override key {key!r} is invalid: empty part between dots")
+        while pos < len(part):
+            m = _TOKEN.match(part, pos)
+            if not m:
+                raise ScenarioError(f"override key {key!r} is invalid: cannot read {part[pos:]!r}")
+            tokens.append(m.group(1) if m.group(1) is not None else int(m.group(2)))
+            pos = m.end()
+    return tokens
+
+
+def parse_value(text: str) -> Any:
+    """A CLI value as TOML would read it (numbers, booleans, arrays, strings), else the raw string."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse_assignments(items: list[str]) -> dict[str, Any]:
+    """['a.b=1', ...] -> {'a.b': 1, ...}"""
+    out: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise ScenarioError(f"--set {item!r} is invalid: must be KEY=VALUE, e.g. launch.elevation_deg=40")
+        key, value = item.split("=", 1)
+        out[key.strip()] = parse_value(value.strip())
+    return out
+
+
+def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any], base_dir: Path | None = None) -> Scenario:
+    """Apply {dotted key: value} overrides; each one is validated as the TOML value would be."""
+    for key, value in overrides.items():
+        scenario = set_value(scenario, key, value, base_dir)
+    return scenario
+
+
+def set_value(scenario: Scenario, key: str, value: Any, base_dir: Path | None = None) -> Scenario:
+    """One override. `thrust.case`, `thrust.table` and `thrust.eng` replace the whole curve."""
+    tokens = parse_key(key)
+    if tokens[0] == "thrust":
+        if len(tokens) != 2 or tokens[1] not in THRUST_KEYS:
+            raise ScenarioError(f"{key} = {value!r} is invalid: thrust overrides are thrust.case, thrust.table or thrust.eng")
+        return dataclasses.replace(scenario, thrust=thrust_from_spec({tokens[1]: value}, base_dir))
+    return _set(scenario, tokens, value, key)
+
+
+def _set(obj: Any, tokens: list, value: Any, key: str):
+    head, rest = tokens[0], tokens[1:]
+    if isinstance(obj, tuple):
+        if not isinstance(head, int) or head >= len(obj):
+            raise ScenarioError(f"{key} = {value!r} is invalid: index {head!r} must be between 0 and {len(obj) - 1}")
+        if not rest:
+            new = value
+        else:
+            new = _set(obj[head], rest, value, key)
+        return obj[:head] + (new,) + obj[head + 1:]
+    if not dataclasses.is_dataclass(obj) or not isinstance(head, str):
+        raise ScenarioError(f"{key} = {value!r} is invalid: {head!r} does not name a field here")
+    names = [f.name for f in dataclasses.fields(obj)]
+    if head not in names:
+        raise ScenarioError(f"{key} = {value!r} is invalid: unknown key {head!r}; allowed keys are {', '.join(names)}")
+    current = getattr(obj, head)
+    if rest:
+        new = _set(current, rest, value, key)
+    elif isinstance(current, tuple) and isinstance(value, list):
+        new = tuple(value)
+    else:
+        new = value
+    try:
+        return dataclasses.replace(obj, **{head: new})
+    except ScenarioError as exc:
+        raise ScenarioError(str(exc).replace("line.sections[]", key.rsplit(".", 1)[0])) from None
+    except TypeError as exc:
+        raise ScenarioError(f"{key} = {value!r} is invalid: {exc}") from None

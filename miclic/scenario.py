@@ -1,0 +1,297 @@
+"""The MICLIC problem as data: one frozen dataclass per noun of MODEL.md, gathered in `Scenario`.
+
+Every numeric field carries its unit and its allowed range in the field metadata; `__post_init__`
+coerces TOML integers to floats and rejects impossible values with a message naming the dotted
+field, the value and the range (`ScenarioError`). Variants come from `dataclasses.replace` or
+from dotted-key overrides (`miclic.overrides`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+from .errors import ScenarioError, check
+from .thrust import ThrustCurve
+
+
+def num(default, unit: str, *, gt=None, ge=None, le=None, lt=None, integer=False, doc=""):
+    """A numeric dataclass field with its unit and bounds recorded in the metadata."""
+    return field(default=default, metadata=dict(unit=unit, gt=gt, ge=ge, le=le, lt=lt, integer=integer, doc=doc))
+
+
+def _bounds_text(meta) -> str:
+    parts = []
+    for key, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+        if meta.get(key) is not None:
+            parts.append(f"{sym} {meta[key]:g}")
+    kind = "an integer" if meta.get("integer") else "a finite number"
+    unit = f" {meta['unit']}" if meta.get("unit") else ""
+    return kind + (" " + " and ".join(parts) if parts else "") + unit
+
+
+class _Validated:
+    """Mixin: coerce and range-check every field declared with `num(...)`."""
+
+    prefix: ClassVar[str] = ""
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            meta = f.metadata
+            if "unit" not in meta:
+                continue
+            name = f"{self.prefix}.{f.name}" if self.prefix else f.name
+            value = getattr(self, f.name)
+            allowed = _bounds_text(meta)
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise ScenarioError(f"{name} = {value!r} is invalid: must be {allowed}")
+            if meta["integer"]:
+                check(float(value).is_integer(), name, value, allowed)
+                value = int(value)
+            else:
+                value = float(value)
+            check(math.isfinite(value), name, value, allowed)
+            for key, ok in (("gt", lambda v, b: v > b), ("ge", lambda v, b: v >= b),
+                            ("lt", lambda v, b: v < b), ("le", lambda v, b: v <= b)):
+                if meta[key] is not None:
+                    check(ok(value, meta[key]), name, value, allowed)
+            object.__setattr__(self, f.name, value)
+        self.validate()
+
+    def validate(self) -> None:
+        """Checks that involve several fields; override where needed."""
+
+
+@dataclass(frozen=True)
+class Environment(_Validated):
+    """Gravity, air and wind. `atmosphere = "isa"` takes the density from the ISA troposphere."""
+
+    prefix: ClassVar[str] = "environment"
+    gravity: float = num(9.81, "m/s^2", ge=0.0, le=100.0, doc="gravitational acceleration along -y")
+    air_density: float = num(1.225, "kg/m^3", ge=0.0, le=10.0, doc="air density (atmosphere = 'constant')")
+    wind: float = num(0.0, "m/s", ge=-100.0, le=100.0, doc="steady horizontal wind, + is a tailwind (+x)")
+    atmosphere: str = "constant"
+    launch_altitude: float = num(0.0, "m", ge=-500.0, le=11000.0, doc="launch altitude for the ISA density")
+    temperature_offset: float = num(0.0, "K", ge=-80.0, le=80.0, doc="ISA temperature offset")
+
+    def validate(self):
+        check(self.atmosphere in ("constant", "isa"), "environment.atmosphere", self.atmosphere, "'constant' or 'isa'")
+
+    @property
+    def density(self) -> float:
+        """Air density used by the solvers, kg/m^3."""
+        if self.atmosphere == "constant":
+            return self.air_density
+        t = 288.15 - 0.0065 * self.launch_altitude  # ISA temperature, K
+        p = 101325.0 * (t / 288.15) ** 5.25588  # ISA pressure, Pa
+        return p / (287.05287 * (t + self.temperature_offset))
+
+
+@dataclass(frozen=True)
+class Rocket(_Validated):
+    """The towing rocket (body 0). Inertias are about the centre of mass; x_cg is from the base."""
+
+    prefix: ClassVar[str] = "rocket"
+    mass: float = num(60.0, "kg", gt=0.0, doc="launch mass including propellant")
+    propellant_mass: float = num(15.0, "kg", gt=0.0, doc="propellant mass, spent exactly at burnout")
+    diameter: float = num(0.13, "m", gt=0.0, le=5.0, doc="reference diameter")
+    inertia: float = num(12.8, "kg m^2", gt=0.0, doc="pitch inertia at launch")
+    inertia_burnout: float = num(9.6, "kg m^2", gt=0.0, doc="pitch inertia at burnout")
+    x_cg: float = num(0.80, "m", ge=0.0, le=50.0, doc="base-to-centre-of-mass distance")
+
+    def validate(self):
+        check(self.propellant_mass < self.mass, "rocket.propellant_mass", self.propellant_mass,
+              f"< rocket.mass = {self.mass:g} kg")
+
+
+@dataclass(frozen=True)
+class RocketAero(_Validated):
+    """Rocket aerodynamic coefficients (per radian)."""
+
+    prefix: ClassVar[str] = "rocket_aero"
+    cd0: float = num(0.5, "1", ge=0.0, le=10.0, doc="zero-lift drag coefficient")
+    cd2: float = num(2.0, "1/rad^2", ge=0.0, le=100.0, doc="induced drag coefficient")
+    cla: float = num(2.0, "1/rad", ge=-100.0, le=100.0, doc="lift-curve slope")
+    cma: float = num(7.7, "1/rad", ge=-100.0, le=100.0, doc="pitching moment slope (+ is unstable)")
+    cmq: float = num(-50.0, "1", ge=-1000.0, le=1000.0, doc="pitch damping coefficient")
+
+
+@dataclass(frozen=True)
+class LineSection(_Validated):
+    """One section of the line: length m, linear mass kg/m, diameter m. Checked by `Line`."""
+
+    prefix: ClassVar[str] = "line.sections[]"
+    length: float = num(100.0, "m", gt=0.0, le=10000.0)
+    linear_mass: float = num(7.0, "kg/m", gt=0.0, le=1000.0)
+    diameter: float = num(0.06, "m", ge=0.0, le=2.0)
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class Line(_Validated):
+    """The line charge: sections in order from the rocket, cut into rigid segments."""
+
+    prefix: ClassVar[str] = "line"
+    sections: tuple[LineSection, ...] = (LineSection(100.0, 7.0, 0.06, "explosive"), LineSection(50.0, 0.5, 0.02, "rope"))
+    segment_length: float = num(1.0, "m", gt=0.0, le=100.0)
+    cn: float = num(1.2, "1", ge=0.0, le=10.0, doc="cross-flow (normal) drag coefficient")
+    ct: float = num(0.02, "1", ge=0.0, le=10.0, doc="skin-friction (tangential) coefficient")
+
+    MAX_SEGMENTS: ClassVar[int] = 5000
+
+    def validate(self):
+        sections = tuple(self.sections)
+        object.__setattr__(self, "sections", sections)
+        check(len(sections) >= 1, "line.sections", list(sections), "at least one section")
+        total = 0
+        for k, sec in enumerate(sections):
+            if not isinstance(sec, LineSection):
+                raise ScenarioError(f"line.sections[{k}] = {sec!r} is invalid: must be a table with length, linear_mass, diameter")
+            ratio = sec.length / self.segment_length
+            check(abs(ratio - round(ratio)) <= 1e-9 * max(1.0, ratio) and round(ratio) >= 1,
+                  f"line.sections[{k}].length", sec.length,
+                  f"a whole number (>= 1) of segments of line.segment_length = {self.segment_length:g} m")
+            total += round(ratio)
+        check(total <= self.MAX_SEGMENTS, "line.sections", f"{total} segments", f"at most {self.MAX_SEGMENTS} segments in all")
+
+    @property
+    def n_segments(self) -> int:
+        return sum(round(s.length / self.segment_length) for s in self.sections)
+
+    def segment_properties(self):
+        """Per segment, from the rocket: (linear mass kg/m, diameter m) lists."""
+        lam, dia = [], []
+        for sec in self.sections:
+            n = round(sec.length / self.segment_length)
+            lam += [sec.linear_mass] * n
+            dia += [sec.diameter] * n
+        return lam, dia
+
+    @property
+    def total_length(self) -> float:
+        """m"""
+        return self.n_segments * self.segment_length
+
+    @property
+    def total_mass(self) -> float:
+        """kg"""
+        return sum(s.length * s.linear_mass for s in self.sections)
+
+
+@dataclass(frozen=True)
+class Ground(_Validated):
+    """Penalty ground contact at every segment output point."""
+
+    prefix: ClassVar[str] = "ground"
+    enabled: bool = True
+    stiffness: float = num(1e4, "N/m", ge=0.0)
+    damping: float = num(50.0, "N s/m", ge=0.0)
+    friction: float = num(0.4, "1", ge=0.0, le=10.0, doc="Coulomb friction coefficient")
+    friction_velocity: float = num(0.1, "m/s", gt=0.0, doc="tanh regularisation velocity")
+
+    def validate(self):
+        check(isinstance(self.enabled, bool), "ground.enabled", self.enabled, "true or false")
+
+
+@dataclass(frozen=True)
+class PullOut(_Validated):
+    """Pull-out resistance F = -beta lambda_next |v_tail| v_tail on the tail."""
+
+    prefix: ClassVar[str] = "pullout"
+    beta: float = num(0.25, "1", ge=0.0, le=10.0, doc="pick-up factor (1 = classical lambda v^2)")
+
+
+@dataclass(frozen=True)
+class Arrest(_Validated):
+    """Elastic arresting link from the tail to the box, active once the line is fully out."""
+
+    prefix: ClassVar[str] = "arrest"
+    model: str = "elastic"
+    stiffness: float = num(5e3, "N/m", ge=0.0)
+    damping: float = num(100.0, "N s/m", ge=0.0)
+
+    def validate(self):
+        check(self.model in ("elastic", "none"), "arrest.model", self.model, "'elastic' or 'none'")
+
+
+@dataclass(frozen=True)
+class Launch(_Validated):
+    """Launch at the box exit: base at P, pitch = elevation, speed along the axis."""
+
+    prefix: ClassVar[str] = "launch"
+    elevation_deg: float = num(35.0, "deg", gt=0.0, lt=90.0)
+    speed: float = num(5.0, "m/s", ge=0.0, le=1000.0)
+
+
+@dataclass(frozen=True)
+class Integration(_Validated):
+    """Fixed-step RK4 settings."""
+
+    prefix: ClassVar[str] = "integration"
+    dt: float = num(1e-3, "s", ge=1e-6, le=1e-2, doc="fixed step")
+    t_max: float = num(20.0, "s", gt=0.0, le=1000.0, doc="end time if the rocket has not landed")
+    impact_after: float = num(0.2, "s", ge=0.0, doc="ground impact counts only after this time")
+
+
+@dataclass(frozen=True)
+class Outputs(_Validated):
+    """What the solvers record besides the summary."""
+
+    prefix: ClassVar[str] = "outputs"
+    history_every: int = num(10, "steps", ge=1, le=100000, integer=True)
+    phi_segments: tuple[int, ...] = ()
+
+    def validate(self):
+        segs = tuple(self.phi_segments)
+        for k, s in enumerate(segs):
+            check(isinstance(s, int) and not isinstance(s, bool) and s >= 1, f"outputs.phi_segments[{k}]", s,
+                  "a segment number >= 1")
+        object.__setattr__(self, "phi_segments", segs)
+
+
+KINDS = ("miclic", "pinned_chain")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole simulation case.
+
+    kind = "miclic": the rocket tows the line out of the box (MODEL.md sections 2-5).
+    kind = "pinned_chain": the validation chain of MODEL.md section 10: every segment deployed
+    along +x at rest, the first end pinned at P; rocket, thrust, pull-out and arrest are unused.
+    """
+
+    name: str = "scenario"
+    kind: str = "miclic"
+    environment: Environment = Environment()
+    rocket: Rocket = Rocket()
+    rocket_aero: RocketAero = RocketAero()
+    thrust: ThrustCurve = field(default_factory=lambda: ThrustCurve.paper_case(1))
+    line: Line = Line()
+    ground: Ground = Ground()
+    pullout: PullOut = PullOut()
+    arrest: Arrest = Arrest()
+    launch: Launch = Launch()
+    integration: Integration = Integration()
+    outputs: Outputs = Outputs()
+
+    def __post_init__(self):
+        check(self.kind in KINDS, "kind", self.kind, " or ".join(repr(k) for k in KINDS))
+        n = self.line.n_segments
+        for k, s in enumerate(self.outputs.phi_segments):
+            check(s <= n, f"outputs.phi_segments[{k}]", s, f"a segment number between 1 and {n}")
+        check(self.integration.t_max >= self.integration.dt, "integration.t_max", self.integration.t_max,
+              f">= integration.dt = {self.integration.dt:g} s")
+        samples = self.integration.t_max / self.integration.dt / self.outputs.history_every
+        check(samples <= 2_000_000, "outputs.history_every", self.outputs.history_every,
+              f"large enough for at most 2e6 history samples (t_max/dt = {self.integration.t_max / self.integration.dt:.0f} steps)")
+
+    @property
+    def effective_exhaust_velocity(self) -> float:
+        """c_eff = total impulse / propellant mass, m/s (MODEL.md section 2)."""
+        return self.thrust.total_impulse_Ns / self.rocket.propellant_mass
+
+    def replace(self, **changes) -> Scenario:
+        return dataclasses.replace(self, **changes)
