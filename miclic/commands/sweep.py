@@ -1,0 +1,154 @@
+"""`miclic sweep`: run a design-space sweep, write Parquet results, envelope tables and figures.
+
+With no arguments it runs miclic/scenarios/sweep_default.toml (4 thrust profiles x 41 elevations
+x 17 explosive linear masses = 2788 runs) into ./results/. A thin wrapper over `sweeps`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+from miclic.errors import ScenarioError
+
+log = logging.getLogger("miclic.sweep")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = (
+        "examples:\n"
+        "  miclic sweep                                  # sweep_default.toml into ./results/\n"
+        "  miclic sweep my_sweep.toml --out runs/a       # your own sweep file\n"
+        "  miclic sweep --resume                         # continue an interrupted sweep\n"
+        "  miclic sweep --backend dask --workers 4       # a local Dask cluster\n"
+        "  miclic sweep --scheduler tcp://head:8786      # an existing Dask cluster\n"
+        "  miclic sweep --from-table results/results.parquet --max-tension 30000   # envelope only\n"
+        "  miclic sweep --dry-run                        # validate and count, run nothing\n"
+        "see docs/SWEEPS.md for the sweep file format")
+    parser.add_argument("sweep", nargs="?", default="sweep_default",
+                        help="sweep TOML file, or a shipped sweep name (default: sweep_default)")
+    parser.add_argument("-o", "--out", default=None, type=Path,
+                        help="output directory (default: ./results; with --from-table, the table's directory)")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                        help="fix a scenario value for every run (dotted key, repeatable), e.g. pullout.beta=0.5")
+    parser.add_argument("--resume", action="store_true", help="keep the batches already written in --out, run the rest")
+    parser.add_argument("--overwrite", action="store_true", help="delete a previous sweep's results in --out first")
+    parser.add_argument("--backend", choices=("local", "dask"), default="local",
+                        help="local: in this process (default); dask: a dask.distributed LocalCluster")
+    parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                        help="use this running Dask scheduler (implies --backend dask)")
+    parser.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: one per core)")
+    parser.add_argument("--batch-size", type=int, default=None,
+                        help="simulations per kernel launch and per Parquet part (default: the sweep file's run.batch_size)")
+    parser.add_argument("--arch", default=None, help="Taichi arch: cpu or gpu (default: the sweep file's run.arch)")
+    parser.add_argument("--max-tension", type=float, default=None, metavar="N",
+                        help="envelope: peak tension limit in N (default: the sweep file's [envelope], else 40000)")
+    parser.add_argument("--max-aoa", type=float, default=None, metavar="DEG",
+                        help="envelope: powered-flight |angle of attack| limit in deg (default: sweep file, else 30)")
+    parser.add_argument("--from-table", type=Path, default=None, metavar="RESULTS",
+                        help="only (re)write the envelope tables and figures of a stored results.parquet")
+    parser.add_argument("--no-envelope", action="store_true", help="skip the envelope tables and figures")
+    parser.add_argument("--crosscheck", type=int, default=None, metavar="K",
+                        help="also run the Exudyn reference on K sweep points and write a per-quantity difference table")
+    parser.add_argument("--dry-run", action="store_true", help="validate the sweep, print its size and batches, run nothing")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def main(args: argparse.Namespace) -> int:
+    import sweeps
+    from miclic.loader import parse_assignments
+    from sweeps.report import write_envelope
+
+    if args.from_table is not None:
+        table = args.from_table
+        out = args.out or (table if table.is_dir() else table.parent)
+        paths = write_envelope(table, out, max_peak_tension_N=args.max_tension, max_abs_aoa_deg=args.max_aoa)
+        _print_paths(paths)
+        return 0
+
+    args.out = args.out or Path("results")
+    defn = sweeps.load_sweep(args.sweep, overrides=parse_assignments(args.set))
+    if args.batch_size is not None and args.batch_size < 1:
+        raise ScenarioError(f"--batch-size = {args.batch_size} is invalid: must be an integer >= 1")
+    if args.workers is not None and args.workers < 1:
+        raise ScenarioError(f"--workers = {args.workers} is invalid: must be an integer >= 1")
+    if args.crosscheck is not None:
+        crosscheck = _crosscheck_function()  # fail before the sweep runs, not after
+        if not 1 <= args.crosscheck <= defn.n_runs:
+            raise ScenarioError(f"--crosscheck = {args.crosscheck} is invalid: must be between 1 and {defn.n_runs}")
+    batch = args.batch_size or defn.batch_size
+    n_batches = -(-defn.n_runs // batch)
+    print(f"sweep '{defn.name}': {defn.n_runs} runs ({' x '.join(str(len(a.values)) for a in defn.axes)}"
+          f"{' grid' if defn.design == 'grid' else f' Latin hypercube, seed {defn.seed}'}) in {n_batches} batches "
+          f"of up to {batch}")
+    if args.dry_run:
+        sweeps.validate_points(defn)
+        for a in defn.axes:
+            shown = ", ".join(map(str, a.values[:6])) + (", ..." if len(a.values) > 6 else "")
+            print(f"  {a.key} [{a.unit}]: {len(a.values)} values: {shown}")
+        print("valid; nothing run (--dry-run)")
+        return 0
+
+    backend = "dask" if args.scheduler else args.backend
+    bar = None
+    if not args.no_progress and not args.quiet:
+        from tqdm import tqdm
+        bar = tqdm(total=defn.n_runs, unit="run", desc="sweep", dynamic_ncols=True, smoothing=0.1,
+                   file=sys.stderr)
+    t0 = time.perf_counter()
+    try:
+        run = sweeps.run_sweep(defn, args.out, backend=backend, scheduler=args.scheduler, n_workers=args.workers,
+                               resume=args.resume, overwrite=args.overwrite, batch_size=args.batch_size,
+                               arch=args.arch, progress=bar)
+    except ImportError as exc:
+        print(f"miclic sweep: error: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
+    counts = ", ".join(f"{n} {s}" for s, n in run.status_counts().items())
+    skipped = f" ({run.batches_skipped} of {run.n_batches} batches were already done)" if run.batches_skipped else ""
+    print(f"{run.n_runs} runs: {counts}{skipped}")
+    if run.runs_now:
+        print(f"ran {run.runs_now} runs in {wall:.1f} s: {run.runs_now / wall:.1f} runs/s "
+              f"(solver {run.solve_s:.1f} s, {run.runs_now / max(run.solve_s, 1e-9):.1f} runs/s in the solver calls; "
+              f"{backend} backend)")
+    print(f"results: {args.out / 'results.parquet'} and {args.out / 'results.csv'} (units: {args.out / 'units.csv'})")
+    if not args.no_envelope:
+        try:
+            paths = write_envelope(run.table, args.out, defn.envelope, max_peak_tension_N=args.max_tension,
+                                   max_abs_aoa_deg=args.max_aoa)
+        except ScenarioError as exc:
+            print(f"envelope skipped: {exc}")
+        else:
+            _print_paths(paths)
+    if args.crosscheck is not None:
+        return int(crosscheck(defn, run, args) or 0)
+    return 0
+
+
+def _print_paths(paths: dict) -> None:
+    tables = sorted({str(p.parent) for k, p in paths.items() if not k.endswith(".png")})
+    figures = sorted({str(p.parent) for k, p in paths.items() if k.endswith(".png")})
+    print(f"envelope tables: {', '.join(tables)} (best_designs.md, profile_summary.md, and CSV)")
+    print(f"figures: {', '.join(figures)} ({', '.join(sorted(k for k in paths if k.endswith('.png')))})")
+
+
+def _crosscheck_function():
+    """The comparison with the Exudyn reference lives in sweeps/crosscheck.py (its owner's API)."""
+    try:
+        from sweeps import crosscheck as cc
+    except ModuleNotFoundError as exc:
+        if exc.name == "sweeps.crosscheck":
+            raise ScenarioError("--crosscheck is not available in this version: the Exudyn comparison "
+                                "(sweeps/crosscheck.py) is not installed yet; run the sweep without --crosscheck") from None
+        raise
+    fn = getattr(cc, "crosscheck_sweep", None)
+    if fn is None:
+        raise ScenarioError("--crosscheck is not available: sweeps/crosscheck.py has no crosscheck_sweep function")
+    return lambda defn, run, args: fn(defn, run.table, k=args.crosscheck, out_dir=args.out)

@@ -1,0 +1,139 @@
+"""Where batches run: in this process (default), or as Dask tasks on a local or remote cluster.
+
+A backend has one job: `map(fn, tasks)` yields `fn(task)` for every task, in the order they
+finish. The runner writes each result to disk as it arrives, so a backend never touches files.
+
+Dask is imported only here, and only when asked for. `DaskBackend()` starts a
+`dask.distributed.LocalCluster` on loopback (one thread per worker process: a Taichi runtime
+is not shared by threads); `DaskBackend(scheduler="tcp://host:8786")` connects to a running
+cluster (start its workers with `dask worker tcp://host:8786 --nthreads 1`). Every worker
+initialises Taichi once, through a worker plugin that also runs on workers that join or restart
+later; a task whose worker dies is re-run by the scheduler, and the runner keys results by batch,
+so no row is lost or written twice.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any, Callable, Iterable, Iterator
+
+log = logging.getLogger(__name__)
+
+DASK_HINT = "pip install miclic[dask]"
+#: Task retries on an exception inside the task (a worker that dies is handled by the scheduler).
+TASK_RETRIES = 3
+
+
+class LocalBackend:
+    """Run every task here, one after the other."""
+
+    name = "local"
+
+    def map(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+        for task in tasks:
+            yield fn(task)
+
+    def close(self) -> None:
+        pass
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def import_distributed():
+    """dask.distributed, or a clear error saying how to install it."""
+    try:
+        import distributed  # noqa: F401
+        from dask import distributed as dd
+    except ImportError as exc:
+        raise ImportError(f"the dask backend needs dask.distributed ({exc}); install it with: {DASK_HINT}") from None
+    return dd
+
+
+def _taichi_setup(arch: str) -> None:
+    import tmm_taichi
+    tmm_taichi.init(arch=arch)
+
+
+class DaskBackend:
+    """Batches as Dask tasks (`client.map`), results as they complete."""
+
+    name = "dask"
+
+    def __init__(self, scheduler: str | None = None, n_workers: int | None = None, arch: str = "cpu",
+                 init_taichi: bool = True, **cluster_kwargs):
+        dd = import_distributed()
+        self._cluster = None
+        if scheduler:
+            log.info("connecting to the Dask scheduler at %s", scheduler)
+            self.client = dd.Client(scheduler)
+        else:
+            kwargs = dict(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address=None)
+            kwargs.update(cluster_kwargs)
+            self._cluster = dd.LocalCluster(**kwargs)
+            self.client = dd.Client(self._cluster)
+            log.info("started a Dask LocalCluster with %d workers at %s", len(self._cluster.workers),
+                     self._cluster.scheduler_address)
+        if init_taichi:
+            self.client.register_plugin(_make_plugin(dd, arch), name="miclic-taichi-init")
+
+    @property
+    def scheduler_address(self) -> str:
+        return self.client.scheduler.address
+
+    def map(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
+        dd = import_distributed()
+        tasks = list(tasks)
+        if not tasks:
+            return
+        futures = self.client.map(fn, tasks, retries=TASK_RETRIES, pure=False)
+        try:
+            for future in dd.as_completed(futures):
+                result = future.result()
+                future.release()
+                yield result
+        finally:
+            for f in futures:
+                if not f.done():
+                    f.cancel()
+
+    def close(self) -> None:
+        self.client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _make_plugin(dd, arch: str):
+    class TaichiInit(dd.WorkerPlugin):
+        """Initialise Taichi once per worker process, when the worker starts (or restarts)."""
+
+        def __init__(self, arch: str):
+            self.arch = arch
+
+        def setup(self, worker):
+            _taichi_setup(self.arch)
+
+    return TaichiInit(arch)
+
+
+def make_backend(name: str = "local", *, scheduler: str | None = None, n_workers: int | None = None,
+                 arch: str = "cpu", **kwargs):
+    """'local' (in-process), or 'dask' (a LocalCluster, or `scheduler` when given)."""
+    if scheduler and name == "local":
+        name = "dask"
+    if name in ("local", "inprocess", "in-process"):
+        return LocalBackend()
+    if name == "dask":
+        return DaskBackend(scheduler=scheduler, n_workers=n_workers, arch=arch, **kwargs)
+    from miclic import ScenarioError
+    raise ScenarioError(f"--backend = {name!r} is invalid: must be 'local' or 'dask'")

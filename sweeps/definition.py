@@ -1,0 +1,463 @@
+"""Sweep definitions: a base scenario plus axes, read from TOML and checked before any run.
+
+A sweep file (see docs/SWEEPS.md and miclic/scenarios/sweep_default.toml):
+
+    name = "default"
+    base = "paper_2019"                 # a shipped scenario name or a TOML path (relative to this file)
+
+    [set]                               # optional fixed overrides of the base, dotted keys
+    "integration.t_max" = 15.0
+
+    [design]
+    kind = "grid"                       # "grid" (full factorial) or "lhs" (Latin hypercube)
+    samples = 200                       # lhs only
+    seed = 1                            # lhs only
+
+    [[axes]]
+    key = "thrust"                      # paper cases by name or number, and .eng files
+    values = ["neutral", "dual thrust", "progressive", "regressive"]
+
+    [[axes]]
+    key = "launch.elevation_deg"
+    range = [20, 60, 1]                 # start, stop, step; stop included (with a 1e-9 tolerance)
+
+    [[axes]]
+    key = "line.sections[0].linear_mass"
+    linspace = [5, 9, 17]               # start, stop, number of points
+
+    [run]
+    batch_size = 500
+    arch = "cpu"
+
+    [envelope]
+    max_peak_tension_N = 25000.0
+    max_abs_aoa_deg = 20.0
+
+Everything is checked here, before any simulation runs: unknown keys, empty axes, wrong types,
+and every axis value against the base scenario (through `miclic.loader.set_value`). Errors are
+`miclic.ScenarioError` naming the field, the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Mapping
+
+import miclic
+from miclic import ScenarioError, Scenario
+from miclic.loader import parse_key, resolve_scenario_path, set_value, thrust_from_spec
+from miclic.thrust import ThrustCurve
+
+TOP_KEYS = ("name", "description", "base", "set", "design", "axes", "run", "envelope")
+AXIS_KEYS = ("key", "values", "linspace", "range")
+AXIS_SPECS = ("values", "linspace", "range")
+DESIGN_KEYS = ("kind", "samples", "seed")
+DESIGNS = ("grid", "lhs")
+RUN_KEYS = ("batch_size", "arch")
+ARCHS = ("cpu", "gpu", "cuda", "vulkan", "metal")
+THRUST_AXIS_KEYS = ("thrust", "thrust.case", "thrust.eng")
+RANGE_TOL = 1e-9  # relative to the step: range = [20, 60, 1] includes 60
+DEFAULT_BATCH_SIZE = 500
+MAX_RUNS = 50_000_000
+
+
+@dataclass(frozen=True)
+class EnvelopeSpec:
+    """What the envelope tables and figures are made of (all keys are sweep columns).
+
+    `x` is the axis the best value is searched on (elevation), `y` the other heatmap axis
+    (explosive linear mass), `by` the axis that makes one figure per value (thrust profile).
+    A design is feasible when its status is 'ok', its peak tension is at most
+    `max_peak_tension_N` and its powered-flight angle of attack at most `max_abs_aoa_deg`.
+    """
+
+    x: str = "launch.elevation_deg"
+    y: str = "line.sections[0].linear_mass"
+    by: str = "thrust"
+    objective: str = "range_m"
+    max_peak_tension_N: float = 40_000.0
+    max_abs_aoa_deg: float = 30.0
+    quantities: tuple[str, ...] = ("range_m", "flight_time_s", "peak_tension_N")
+
+    def __post_init__(self):
+        for name in ("max_peak_tension_N", "max_abs_aoa_deg"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or math.isnan(value):
+                raise ScenarioError(f"envelope.{name} = {value!r} is invalid: must be a number > 0 (inf for no limit)")
+            object.__setattr__(self, name, float(value))
+        for name in ("x", "y", "by", "objective"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value:
+                raise ScenarioError(f"envelope.{name} = {value!r} is invalid: must be a column name (a dotted axis key)")
+        q = self.quantities
+        if isinstance(q, str) or not isinstance(q, (list, tuple)) or not q or not all(isinstance(s, str) for s in q):
+            raise ScenarioError(f"envelope.quantities = {q!r} is invalid: must be a non-empty list of summary keys")
+        bad = [s for s in (*q, self.objective) if s not in miclic.SUMMARY_KEYS or s == "status"]
+        if bad:
+            raise ScenarioError(f"envelope.quantities = {bad[0]!r} is invalid: must be numeric summary keys, "
+                                f"one of {', '.join(k for k in miclic.SUMMARY_KEYS if k != 'status')}")
+        object.__setattr__(self, "quantities", tuple(q))
+
+
+ENVELOPE_KEYS = tuple(f.name for f in dataclasses.fields(EnvelopeSpec))
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept input: a dotted scenario key and its levels.
+
+    `values` are what the results table shows (numbers, or thrust profile names). For a thrust
+    axis `curves` holds the matching ThrustCurve of each value. `interval` is the continuous
+    range a Latin hypercube samples (axes given by `linspace` or `range` of non-integers); for
+    other axes the hypercube picks among the levels.
+    """
+
+    key: str
+    values: tuple[Any, ...]
+    spec: str
+    interval: tuple[float, float] | None = None
+    curves: tuple[ThrustCurve, ...] | None = None
+    unit: str = ""
+
+    @property
+    def is_thrust(self) -> bool:
+        return self.curves is not None
+
+    def apply(self, scenario: Scenario, value: Any, base_dir: Path | None = None) -> Scenario:
+        """The scenario with this axis set to `value` (a display value of this axis)."""
+        if self.curves is not None:
+            return dataclasses.replace(scenario, thrust=self.curves[self.values.index(value)])
+        return set_value(scenario, self.key, value, base_dir)
+
+
+@dataclass(frozen=True)
+class SweepDefinition:
+    """A validated sweep: base scenario, fixed overrides, axes, design, run and envelope settings."""
+
+    name: str
+    base: str
+    base_path: str
+    base_sha256: str
+    fixed: tuple[tuple[str, Any], ...]
+    axes: tuple[Axis, ...]
+    design: str = "grid"
+    samples: int | None = None
+    seed: int = 0
+    batch_size: int = DEFAULT_BATCH_SIZE
+    arch: str = "cpu"
+    envelope: EnvelopeSpec = EnvelopeSpec()
+    description: str = ""
+    source_path: str = ""
+    source_text: str = field(default="", repr=False)
+
+    @property
+    def base_dir(self) -> Path:
+        """Directory that relative paths in the sweep file (base, .eng files) are resolved against."""
+        return Path(self.source_path).parent if self.source_path else Path.cwd()
+
+    @property
+    def n_runs(self) -> int:
+        if self.design == "lhs":
+            return int(self.samples)
+        return math.prod(len(a.values) for a in self.axes)
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        return tuple(a.key for a in self.axes)
+
+    def base_scenario(self) -> Scenario:
+        scenario = miclic.load_scenario(self.base_path)
+        for key, value in self.fixed:
+            scenario = set_value(scenario, key, value, self.base_dir)
+        return scenario
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready description (stored in every Parquet file's metadata)."""
+        return {
+            "name": self.name, "description": self.description, "base": self.base, "base_sha256": self.base_sha256,
+            "set": {k: _jsonable(v) for k, v in self.fixed},
+            "design": {"kind": self.design, "samples": self.samples, "seed": self.seed},
+            "axes": [{"key": a.key, "spec": a.spec, "values": [_jsonable(v) for v in a.values],
+                      "interval": a.interval, "unit": a.unit} for a in self.axes],
+            "run": {"batch_size": self.batch_size, "arch": self.arch},
+            "envelope": dataclasses.asdict(self.envelope),
+            "n_runs": self.n_runs, "source_path": self.source_path, "source_text": self.source_text,
+        }
+
+    @property
+    def fingerprint(self) -> str:
+        """Hash of everything that decides the rows of each batch (resume refuses a different one)."""
+        d = self.to_dict()
+        d = {k: d[k] for k in ("base_sha256", "set", "design", "axes", "run")}
+        d["version"] = miclic.__version__
+        return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+    def replace(self, **changes) -> SweepDefinition:
+        return dataclasses.replace(self, **changes)
+
+
+def _jsonable(v):
+    if isinstance(v, tuple):
+        return [_jsonable(x) for x in v]
+    return v
+
+
+# -- loading ----------------------------------------------------------------------------------
+
+def shipped_sweeps() -> list[str]:
+    root = resources.files("miclic") / "scenarios"
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.startswith("sweep_") and p.name.endswith(".toml"))
+
+
+def resolve_sweep_path(name_or_path: str | Path) -> Path:
+    """A shipped sweep ('sweep_default' or 'default') or a path to a sweep TOML file."""
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ScenarioError(f"sweep = '{text}' is invalid: no such file")
+        return path
+    root = resources.files("miclic") / "scenarios"
+    for cand in (f"{text}.toml", f"sweep_{text}.toml"):
+        if (root / cand).is_file():
+            return Path(str(root / cand))
+    raise ScenarioError(f"sweep = '{text}' is invalid: must be a sweep TOML file or one of {', '.join(shipped_sweeps())}")
+
+
+def load_sweep(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> SweepDefinition:
+    """Read and validate a sweep file. `overrides` are extra fixed dotted-key values (CLI --set)."""
+    path = resolve_sweep_path(name_or_path)
+    try:
+        text = path.read_text(encoding="utf-8")
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"sweep file '{path}' is not valid TOML: {exc}") from None
+    except OSError as exc:
+        raise ScenarioError(f"sweep file '{path}' cannot be read: {exc.strerror}") from None
+    return sweep_from_dict(data, source_path=path.resolve(), source_text=text, overrides=overrides)
+
+
+def sweep_from_dict(data: Mapping[str, Any], *, source_path: Path | None = None, source_text: str = "",
+                    overrides: Mapping[str, Any] | None = None) -> SweepDefinition:
+    """Validate the parsed TOML tables of a sweep file."""
+    base_dir = Path(source_path).parent if source_path else Path.cwd()
+    _reject_unknown(data, TOP_KEYS, "")
+    name = data.get("name", Path(source_path).stem if source_path else "sweep")
+    _expect(isinstance(name, str) and name, "name", name, "a non-empty string")
+    description = data.get("description", "")
+    _expect(isinstance(description, str), "description", description, "a string")
+
+    # base scenario, resolved relative to the sweep file
+    _expect("base" in data, "base", None, "a shipped scenario name (e.g. 'paper_2019') or a scenario TOML path")
+    base = data["base"]
+    _expect(isinstance(base, str) and base, "base", base, "a shipped scenario name or a scenario TOML path")
+    base_ref = base
+    if base.endswith(".toml") and not Path(base).is_absolute():
+        base_ref = str(base_dir / base)
+    base_path = resolve_scenario_path(base_ref)
+    base_sha = hashlib.sha256(base_path.read_bytes()).hexdigest()
+    scenario = miclic.load_scenario(base_path)
+
+    # fixed overrides: [set] then the caller's
+    fixed_spec = data.get("set", {})
+    _expect(isinstance(fixed_spec, Mapping), "set", fixed_spec, "a table of dotted keys and values")
+    fixed = list(fixed_spec.items()) + list((overrides or {}).items())
+    for key, value in fixed:
+        scenario = set_value(scenario, key, value, base_dir)
+
+    # axes
+    axes_spec = data.get("axes")
+    _expect(isinstance(axes_spec, list) and len(axes_spec) > 0, "axes", axes_spec,
+            "a non-empty array of tables ([[axes]] with key and one of values, linspace, range)")
+    axes: list[Axis] = []
+    for k, spec in enumerate(axes_spec):
+        axes.append(_axis_from_spec(spec, f"axes[{k}]", scenario, base_dir))
+    keys = [a.key for a in axes]
+    for k, key in enumerate(keys):
+        _expect(key not in keys[:k], f"axes[{k}].key", key, "a key that no other axis uses")
+        if key in THRUST_AXIS_KEYS:
+            _expect(not any(other in THRUST_AXIS_KEYS for other in keys[:k]), f"axes[{k}].key", key,
+                    "the only thrust axis (one of thrust, thrust.case, thrust.eng)")
+        fixed_keys = [fk for fk, _ in fixed]
+        _expect(key not in fixed_keys, f"axes[{k}].key", key, "a key not also fixed in [set]")
+
+    # design
+    design_spec = data.get("design", {})
+    _expect(isinstance(design_spec, Mapping), "design", design_spec, "a table with kind, samples, seed")
+    _reject_unknown(design_spec, DESIGN_KEYS, "design")
+    kind = design_spec.get("kind", "grid")
+    _expect(kind in DESIGNS, "design.kind", kind, "'grid' or 'lhs'")
+    samples = design_spec.get("samples")
+    seed = design_spec.get("seed", 0)
+    _expect(_is_int(seed) and seed >= 0, "design.seed", seed, "an integer >= 0")
+    if kind == "lhs":
+        _expect(_is_int(samples) and 1 <= samples <= MAX_RUNS, "design.samples", samples,
+                f"an integer between 1 and {MAX_RUNS} (number of Latin hypercube points)")
+    else:
+        _expect(samples is None, "design.samples", samples, "absent for kind = 'grid' (the grid has every combination)")
+        n = math.prod(len(a.values) for a in axes)
+        _expect(n <= MAX_RUNS, "axes", f"{n} grid points", f"at most {MAX_RUNS} runs")
+
+    # run settings
+    run_spec = data.get("run", {})
+    _expect(isinstance(run_spec, Mapping), "run", run_spec, "a table with batch_size, arch")
+    _reject_unknown(run_spec, RUN_KEYS, "run")
+    batch_size = run_spec.get("batch_size", DEFAULT_BATCH_SIZE)
+    _expect(_is_int(batch_size) and 1 <= batch_size <= 1_000_000, "run.batch_size", batch_size,
+            "an integer between 1 and 1000000 (simulations per kernel launch)")
+    arch = run_spec.get("arch", "cpu")
+    _expect(arch in ARCHS, "run.arch", arch, ", ".join(repr(a) for a in ARCHS))
+
+    # envelope settings
+    env_spec = data.get("envelope", {})
+    _expect(isinstance(env_spec, Mapping), "envelope", env_spec, f"a table with {', '.join(ENVELOPE_KEYS)}")
+    _reject_unknown(env_spec, ENVELOPE_KEYS, "envelope")
+    envelope = EnvelopeSpec(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in env_spec.items()})
+    for name_, col in (("x", envelope.x), ("y", envelope.y), ("by", envelope.by)):
+        if name_ in env_spec:
+            _expect(col in keys, f"envelope.{name_}", col, f"one of the axis keys {', '.join(keys)}")
+
+    return SweepDefinition(
+        name=name, description=description, base=base, base_path=str(base_path), base_sha256=base_sha,
+        fixed=tuple((k, _freeze(v)) for k, v in fixed), axes=tuple(axes), design=kind,
+        samples=samples if kind == "lhs" else None, seed=seed, batch_size=batch_size, arch=arch,
+        envelope=envelope, source_path=str(source_path or ""), source_text=source_text)
+
+
+def _axis_from_spec(spec: Any, where: str, scenario: Scenario, base_dir: Path) -> Axis:
+    _expect(isinstance(spec, Mapping), where, spec, "a table with key and one of values, linspace, range")
+    _reject_unknown(spec, AXIS_KEYS, where)
+    key = spec.get("key")
+    _expect(isinstance(key, str) and key, f"{where}.key", key, "a dotted scenario key, e.g. launch.elevation_deg")
+    given = [s for s in AXIS_SPECS if s in spec]
+    _expect(len(given) == 1, where, {k: spec[k] for k in given} or dict(spec),
+            "exactly one of values, linspace = [start, stop, n], range = [start, stop, step]")
+    kind = given[0]
+    raw = spec[kind]
+    interval = None
+    if kind == "values":
+        _expect(isinstance(raw, list) and len(raw) > 0, f"{where}.values", raw, "a non-empty array")
+        values = list(raw)
+    elif kind == "linspace":
+        _expect(isinstance(raw, list) and len(raw) == 3 and all(_is_num(x) for x in raw[:2]) and _is_int(raw[2]),
+                f"{where}.linspace", raw, "[start, stop, n] with numbers start, stop and an integer n")
+        a, b, n = raw
+        _expect(n >= 1, f"{where}.linspace", raw, "n >= 1 (an axis with no value would make an empty sweep)")
+        _expect(n > 1 or a == b, f"{where}.linspace", raw, "n >= 2 when start != stop")
+        values = [a + (b - a) * k / (n - 1) for k in range(n)] if n > 1 else [a]
+        values = [_clean(v) for v in values]
+        interval = (float(min(a, b)), float(max(a, b)))
+    else:
+        _expect(isinstance(raw, list) and len(raw) == 3 and all(_is_num(x) for x in raw), f"{where}.range", raw,
+                "[start, stop, step] with numbers")
+        a, b, step = raw
+        _expect(step != 0, f"{where}.range", raw, "a non-zero step")
+        count = math.floor((b - a) / step + RANGE_TOL) + 1
+        _expect(count >= 1, f"{where}.range", raw,
+                "a range with at least one value (stop on the side of start that step goes to)")
+        _expect(count <= MAX_RUNS, f"{where}.range", raw, f"at most {MAX_RUNS} values")
+        values = [_clean(a + k * step) for k in range(count)]
+        interval = (float(min(values)), float(max(values)))
+    if key in THRUST_AXIS_KEYS or key.startswith("thrust"):
+        return _thrust_axis(key, values, kind, where, base_dir)
+
+    tokens = parse_key(key)
+    meta = _field_meta(scenario, tokens)
+    unit = meta.get("unit", "")
+    if meta.get("integer") or "unit" not in meta:
+        interval = None  # integer or non-numeric field: a hypercube picks among the levels
+    if "unit" in meta and all(_is_num(v) for v in values):
+        values = [int(v) if meta.get("integer") and float(v).is_integer() else float(v) for v in values]
+    for k, v in enumerate(values):
+        _expect(isinstance(v, (int, float, str, bool, list)), f"{where}.{kind}[{k}]", v,
+                "a number, string, boolean or array as the key's TOML value would be")
+        try:
+            set_value(scenario, key, v, base_dir)
+        except ScenarioError as exc:
+            raise ScenarioError(f"{where} ({key}): {exc}") from None
+    if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
+        raise ScenarioError(f"{where}.{kind} = {raw!r} is invalid: must not repeat a value")
+    return Axis(key=key, values=tuple(_freeze(v) for v in values), spec=kind, interval=interval, unit=unit)
+
+
+def _thrust_axis(key: str, values: list, kind: str, where: str, base_dir: Path) -> Axis:
+    _expect(key in THRUST_AXIS_KEYS, f"{where}.key", key, "thrust, thrust.case or thrust.eng for a thrust-profile axis")
+    _expect(kind == "values", f"{where}.{kind}", values, "values = [...] for a thrust axis (paper case names or "
+                                                          "numbers 1-4, or .eng file paths)")
+    curves = []
+    for k, v in enumerate(values):
+        field_ = f"{where}.values[{k}]"
+        is_file = isinstance(v, str) and v.lower().endswith(".eng")
+        if key == "thrust.case" or (key == "thrust" and not is_file):
+            _expect(_is_int(v) or isinstance(v, str), field_, v,
+                    "a paper case: 1, 2, 3, 4, 'neutral', 'dual thrust', 'progressive', 'regressive' (or a .eng path)")
+            try:
+                curves.append(thrust_from_spec({"case": v}))
+            except ScenarioError as exc:
+                raise ScenarioError(f"{field_}: {exc}") from None
+        else:
+            _expect(isinstance(v, str) and v, field_, v, "a path to a RASP .eng file (relative to the sweep file)")
+            path = Path(v) if Path(v).is_absolute() else base_dir / v
+            if not path.is_file():
+                raise ScenarioError(f"{field_} = {v!r} is invalid: must be an existing .eng file (looked for {path})")
+            curves.append(thrust_from_spec({"eng": str(path)}))
+    names = [c.name for c in curves]
+    for k, n in enumerate(names):
+        if n in names[:k]:
+            # two .eng files with the same motor name, or one case given twice
+            raise ScenarioError(f"{where}.values[{k}] = {values[k]!r} is invalid: gives the thrust profile {n!r} "
+                                "a second time (each profile must appear once; rename the motor in its .eng header)")
+    return Axis(key=key, values=tuple(names), spec=kind, curves=tuple(curves), unit="")
+
+
+def _field_meta(scenario: Scenario, tokens: list) -> Mapping[str, Any]:
+    """The dataclass field metadata (unit, bounds, integer) of a dotted key, {} if it has none."""
+    obj: Any = scenario
+    for tok in tokens[:-1]:
+        if isinstance(tok, int):
+            obj = obj[tok] if isinstance(obj, tuple) and tok < len(obj) else None
+        else:
+            obj = getattr(obj, tok, None)
+    last = tokens[-1]
+    if dataclasses.is_dataclass(obj) and isinstance(last, str):
+        for f in dataclasses.fields(obj):
+            if f.name == last:
+                return f.metadata
+    return {}
+
+
+def _freeze(v):
+    return tuple(_freeze(x) for x in v) if isinstance(v, list) else v
+
+
+def _clean(v: float) -> float:
+    """20 + 3 * 0.1 -> 20.3, not 20.300000000000004 (columns read as the numbers the user wrote)."""
+    return float(f"{v:.12g}")
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _expect(condition: bool, field_: str, value, allowed: str) -> None:
+    if not condition:
+        shown = "(missing)" if value is None else repr(value)
+        raise ScenarioError(f"{field_} = {shown} is invalid: must be {allowed}")
+
+
+def _reject_unknown(spec: Mapping, allowed, where: str) -> None:
+    for key in spec:
+        if key not in allowed:
+            name = f"{where}.{key}" if where else key
+            raise ScenarioError(f"{name} = {spec[key]!r} is invalid: unknown key; allowed keys are {', '.join(allowed)}")

@@ -1,0 +1,243 @@
+"""Running a sweep: expand, validate, cut into batches, run each batch with one solver call,
+write one Parquet part per batch as it comes back, gather.
+
+`run_batch` is what a backend runs (here or on a Dask worker): it builds the batch's scenarios,
+calls the solver once (`tmm_taichi.simulate_batch`, one kernel launch for the whole batch) and
+returns the batch's rows. A simulation that diverges is a row with status 'diverged'; if the
+solver raises on a batch, each of its runs is retried alone and a run that still raises is a row
+with status 'error' and the exception in `error`, so one bad point never ends the sweep.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import threading
+import time
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+import numpy as np
+import pandas as pd
+
+from miclic import Scenario, ScenarioError
+from miclic.outputs import SUMMARY_KEYS
+
+from . import storage
+from .backends import make_backend
+from .definition import SweepDefinition
+from .design import Batch, batches, build_scenarios, points, validate_points
+
+log = logging.getLogger(__name__)
+
+#: A solver maps scenarios (and an arch) to a summary DataFrame, one row per scenario in order.
+Solver = Callable[[Sequence[Scenario], str], pd.DataFrame]
+
+_SOLVER_LOCK = threading.Lock()  # one Taichi launch at a time per process
+INT_COLUMNS = ("segments_at_burnout", "segments_deployed")
+
+
+def tmm_solver(scenarios: Sequence[Scenario], arch: str = "cpu") -> pd.DataFrame:
+    """The Riccati-TMM solver: one `tmm_taichi.simulate_batch` call (Taichi initialised once)."""
+    import tmm_taichi
+    tmm_taichi.init(arch=arch)
+    return tmm_taichi.simulate_batch(list(scenarios), history=False, arch=arch).summary
+
+
+@dataclasses.dataclass(frozen=True)
+class BatchTask:
+    """What a backend needs to run one batch (picklable, so it can travel to a Dask worker)."""
+
+    defn: SweepDefinition
+    batch: Batch
+    rows: pd.DataFrame
+    arch: str = "cpu"
+    solver: Solver | None = None
+
+
+@dataclasses.dataclass
+class BatchResult:
+    index: int
+    table: pd.DataFrame
+    build_s: float
+    solve_s: float
+    host: str = ""
+
+
+def run_batch(task: BatchTask) -> BatchResult:
+    """Build the batch's scenarios, run them with one solver call, return its rows."""
+    import socket
+    solver = task.solver or tmm_solver
+    t0 = time.perf_counter()
+    scenarios = build_scenarios(task.defn, task.rows)
+    t1 = time.perf_counter()
+    with _SOLVER_LOCK:
+        summary, errors = _solve_guarded(solver, scenarios, task.arch)
+    t2 = time.perf_counter()
+    table = assemble_rows(task.defn, task.rows, summary, errors)
+    return BatchResult(task.batch.index, table, t1 - t0, t2 - t1, socket.gethostname())
+
+
+def _solve_guarded(solver: Solver, scenarios: list[Scenario], arch: str) -> tuple[pd.DataFrame, list[str]]:
+    """The solver's summary for the batch; if it raises, each run alone, failures as 'error' rows."""
+    try:
+        summary = solver(scenarios, arch)
+        _check_summary(summary, len(scenarios))
+        return summary.reset_index(drop=True), [""] * len(scenarios)
+    except Exception as exc:  # noqa: BLE001 - recorded as rows below
+        if len(scenarios) == 1:
+            row = {k: np.nan for k in SUMMARY_KEYS}
+            row["status"] = "error"
+            return pd.DataFrame([row]), [f"{type(exc).__name__}: {exc}"]
+        log.warning("solver raised on a batch of %d (%s: %s); running its simulations one by one",
+                    len(scenarios), type(exc).__name__, exc)
+    frames, errors = [], []
+    for s in scenarios:
+        one, err = _solve_guarded(solver, [s], arch)
+        frames.append(one)
+        errors += err
+    return pd.concat(frames, ignore_index=True), errors
+
+
+def _check_summary(summary: pd.DataFrame, n: int) -> None:
+    if len(summary) != n:
+        raise RuntimeError(f"solver returned {len(summary)} summary rows for {n} scenarios")
+    missing = [k for k in SUMMARY_KEYS if k not in summary.columns]
+    if missing:
+        raise RuntimeError(f"solver summary lacks columns {missing}")
+
+
+def assemble_rows(defn: SweepDefinition, rows: pd.DataFrame, summary: pd.DataFrame, errors: list[str]) -> pd.DataFrame:
+    """One row per simulation: sim_id, the varied inputs, the summary keys, status, error."""
+    out = rows.reset_index()  # sim_id becomes a column
+    out["sim_id"] = out["sim_id"].astype("int64")
+    summary = summary.reset_index(drop=True)
+    for key in SUMMARY_KEYS:
+        col = summary[key]
+        if key == "status":
+            out[key] = col.astype(str).to_numpy()
+        elif key in INT_COLUMNS:
+            out[key] = pd.array(pd.to_numeric(col, errors="coerce").round(), dtype="Int64")
+        else:
+            out[key] = pd.to_numeric(col, errors="coerce").astype("float64").to_numpy()
+    err = []
+    for status, end, e in zip(out["status"], out["end_time_s"], errors):
+        if e:
+            err.append(e)
+        elif status == "diverged":
+            err.append(f"non-finite state at t = {end:.6g} s" if math.isfinite(end) else "non-finite state")
+        else:
+            err.append("")
+    out["error"] = err
+    return out[storage.result_columns(defn)]
+
+
+@dataclasses.dataclass
+class SweepRun:
+    """What `run_sweep` did."""
+
+    out_dir: Path
+    table: pd.DataFrame
+    n_runs: int
+    n_batches: int
+    batches_run: int
+    batches_skipped: int
+    wall_s: float
+    solve_s: float
+    build_s: float
+    backend: str
+    runs_now: int = 0
+
+    @property
+    def runs_per_s(self) -> float:
+        """Runs simulated in this call per second of wall time (skipped batches excluded)."""
+        return self.runs_now / self.wall_s if self.wall_s > 0 else math.nan
+
+    def status_counts(self) -> dict[str, int]:
+        return {str(k): int(v) for k, v in self.table["status"].value_counts().items()}
+
+
+def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: str = "local", scheduler: str | None = None,
+              n_workers: int | None = None, resume: bool = False, overwrite: bool = False,
+              batch_size: int | None = None, arch: str | None = None, progress: Any = None,
+              on_part: Callable[[int, Path], None] | None = None, solver: Solver | None = None,
+              backend_kwargs: dict | None = None) -> SweepRun:
+    """Run the sweep into out_dir and gather results.parquet (see `sweeps.storage` for the layout).
+
+    resume: keep the parts of this sweep already on disk and run only the missing batches.
+    overwrite: remove a previous sweep's files in out_dir first. Without either, an out_dir that
+    already holds parts is an error (nothing is lost by accident).
+    progress: an object with `update(n_runs)` (a tqdm bar), told after every batch.
+    on_part: called with (batch index, part path) after each part is written.
+    """
+    t_start = time.perf_counter()
+    out_dir = Path(out_dir)
+    if batch_size is not None:
+        defn = defn.replace(batch_size=int(batch_size))
+    if arch is not None:
+        defn = defn.replace(arch=arch)
+    if defn.batch_size < 1:
+        raise ScenarioError(f"--batch-size = {defn.batch_size!r} is invalid: must be an integer >= 1")
+
+    table = points(defn)
+    validate_points(defn, table)  # every point is a valid Scenario before anything runs
+    plan = batches(len(table), defn.batch_size)
+    sizes = {b.index: b.size for b in plan}
+
+    existing = storage.existing_parts(out_dir)
+    manifest = storage.read_manifest(out_dir)
+    if existing and not (resume or overwrite):
+        raise ScenarioError(f"--out = '{out_dir}' is invalid: it already holds {len(existing)} result parts; "
+                            "pass --resume to continue that sweep or --overwrite to start again")
+    if resume and manifest is not None and manifest.get("fingerprint") != defn.fingerprint:
+        raise ScenarioError(f"--resume in '{out_dir}' is invalid: the results there come from a different sweep "
+                            f"(fingerprint {manifest.get('fingerprint')}, this one {defn.fingerprint}); "
+                            "use another --out or --overwrite")
+    if overwrite and not resume:
+        storage.clear(out_dir)
+    done = storage.completed_batches(out_dir, defn, sizes) if resume else set()
+    storage.write_manifest(out_dir, defn)
+
+    todo = [b for b in plan if b.index not in done]
+    runs_done_before = sum(sizes[i] for i in done)
+    log.info("sweep %s: %d runs in %d batches of up to %d; %d batches already done, %d to run (%s backend)",
+             defn.name, len(table), len(plan), defn.batch_size, len(done), len(todo), backend)
+    if progress is not None and runs_done_before:
+        progress.update(runs_done_before)
+
+    tasks = (BatchTask(defn, b, table.iloc[b.start:b.stop], defn.arch, solver) for b in todo)
+    solve_s = build_s = 0.0
+    runs_now = 0
+    backend_obj = make_backend(backend, scheduler=scheduler, n_workers=n_workers, arch=defn.arch,
+                               **(backend_kwargs or {})) if todo else None
+    try:
+        if backend_obj is not None:
+            seen: set[int] = set()
+            for result in backend_obj.map(run_batch, tasks):
+                if result.index in seen:  # a retried task that reported twice: same rows, keep one
+                    continue
+                seen.add(result.index)
+                path = storage.write_part(out_dir, defn, result.index, result.table)
+                solve_s += result.solve_s
+                build_s += result.build_s
+                runs_now += len(result.table)
+                log.info("batch %d/%d: %d runs, solver %.2f s (%.0f runs/s), build %.2f s, on %s", result.index + 1,
+                         len(plan), len(result.table), result.solve_s, len(result.table) / max(result.solve_s, 1e-9),
+                         result.build_s, result.host)
+                if progress is not None:
+                    progress.update(len(result.table))
+                if on_part is not None:
+                    on_part(result.index, path)
+    finally:
+        if backend_obj is not None:
+            backend_obj.close()
+
+    gathered = storage.gather(out_dir, defn, len(plan))
+    wall = time.perf_counter() - t_start
+    run = SweepRun(out_dir=out_dir, table=gathered, n_runs=len(table), n_batches=len(plan), batches_run=len(todo),
+                   batches_skipped=len(done), wall_s=wall, solve_s=solve_s, build_s=build_s, backend=backend,
+                   runs_now=runs_now)
+    log.info("sweep %s: %d runs (%d now) in %.1f s, statuses %s", defn.name, len(table), runs_now, wall,
+             run.status_counts())
+    return run
