@@ -1,0 +1,237 @@
+"""Time loop of the Exudyn reference: chunks between thrust breakpoints, located deployment events.
+
+The generalized-alpha solver runs from one stop to the next (`ExudynModel.mbs`, fixed step
+`dt`). A post-step user function looks at every accepted state: it records the outputs of
+MODEL.md section 11 (`recorder.Recorder`), stops the solver when the tail is l_s from P
+(deployment) or the rocket hits the ground. A deployment is then located inside the step by
+three secant iterations on |r_tail - P| = l_s, each integrating one step from the saved start
+of the step; the segment is added there (input at the tail, pointing to P, moving with the tail),
+the system is re-assembled and the rest of the step is integrated, so the time grid is kept.
+Thrust breakpoints are chunk ends, so they are step boundaries.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+
+import exudyn as exu
+import numpy as np
+
+import miclic
+
+from .model import ExudynModel
+from .recorder import Recorder
+from .settings import ExudynSettings, simulation_settings
+
+log = logging.getLogger(__name__)
+_EPS_T = 1e-9  # s, time comparison tolerance
+
+
+class SolverFailed(RuntimeError):
+    """Generalized-alpha failed at every spectral radius tried."""
+
+
+class Driver:
+    def __init__(self, scenario: miclic.Scenario, settings: ExudynSettings, history: bool):
+        self.sc = scenario
+        self.settings = settings
+        self.dt = settings.step(scenario.kind)
+        self.model = ExudynModel(scenario)
+        self.rec = Recorder(scenario, self.model, history)
+        self.event = None
+        self.recording = True
+        self.prev = None  # (t, system state) of the last accepted state
+        self.solver = exu.MainSolverImplicitSecondOrder()
+        self.n_steps = 0
+        self.n_solves = 0
+
+    # -- set-up --------------------------------------------------------------------------------
+    def build(self):
+        m = self.model
+        if self.sc.kind == "pinned_chain":
+            l = m.p.ls
+            for k in range(m.p.n_total):
+                m.add_segment([(k + 0.5) * l, 0.0, 0.0], [0.0, 0.0, 0.0])
+        m.finish_loads()
+        m.mbs.Assemble()
+        m.mbs.SetPostStepUserFunction(self._post_step)
+
+    # -- solver calls --------------------------------------------------------------------------
+    def _solve(self, t0: float, t1: float, nsteps: int, record: bool):
+        """Integrate from the Initial configuration at t0 to t1 in nsteps steps (or to a stop)."""
+        mbs = self.model.mbs
+        self.model.chunk_start = t0
+        self.recording = record
+        self.event = None
+        err = None
+        for rho in (self.settings.spectral_radius, *self.settings.retry_radii):
+            ss = simulation_settings(self.settings, rho)
+            ss.timeIntegration.startTime = t0
+            ss.timeIntegration.endTime = t1
+            ss.timeIntegration.numberOfSteps = max(1, nsteps)
+            ss.timeIntegration.minimumStepSize = min(1e-8, (t1 - t0) / nsteps * 1e-3)
+            start_state = mbs.systemData.GetSystemState(exu.ConfigurationType.Initial)
+            try:
+                ok = self.solver.SolveSystem(mbs, ss)
+            except Exception as exc:  # Exudyn raises on linear-solver failures
+                ok, err = False, exc
+            self.n_solves += 1
+            if ok:
+                self.n_steps += nsteps
+                return
+            log.warning("generalized-alpha failed from t = %.6f s at rho = %.2f (%s); retrying", t0, rho, err)
+            mbs.systemData.SetSystemState(start_state, exu.ConfigurationType.Initial)
+            self.event = None
+        raise SolverFailed(f"generalized-alpha failed from t = {t0:.6f} s: {err}")
+
+    def _current_to_initial(self):
+        sd = self.model.mbs.systemData
+        sd.SetSystemState(sd.GetSystemState(exu.ConfigurationType.Current), exu.ConfigurationType.Initial)
+
+    def _post_step(self, mbs, t):
+        if not self.recording:
+            return True
+        X, V, A = self.model.coords()
+        fresh = self.prev is None or t > self.prev[0] + _EPS_T
+        if fresh and self.prev is not None and self.sc.kind == "miclic" and self.model.n < self.model.p.n_total:
+            if self.rec.tail_distance(X) >= self.model.p.ls:
+                self.event = ("deploy", t)
+                return False
+        if not np.all(np.isfinite(X)) or not np.all(np.isfinite(V)):
+            self.event = ("diverged", t)
+            return False
+        if fresh:
+            self.rec.record(t, X, V, A)
+            self.prev = (t, mbs.systemData.GetSystemState(exu.ConfigurationType.Current))
+            if self.rec.impact is not None:
+                self.event = ("impact", t)
+                return False
+        return True
+
+    # -- time grid -----------------------------------------------------------------------------
+    def _pieces(self, t: float, target: float):
+        """(t0, t1, nsteps) pieces from t to target on the grid k dt (partial steps at the ends)."""
+        dt = self.dt
+        out = []
+        k = t / dt
+        if abs(k - round(k)) > 1e-6:  # off grid after an event: finish the step first
+            g = min(math.ceil(k) * dt, target)
+            out.append((t, g, 1))
+            t = g
+        nfull = int(math.floor((target - t) / dt + 1e-6))
+        if nfull > 0:
+            t1 = t + nfull * dt
+            if abs(t1 - target) < _EPS_T:
+                t1 = target
+            out.append((t, t1, nfull))
+            t = t1
+        if target - t > _EPS_T:
+            out.append((t, target, 1))
+        return out
+
+    def _advance(self, t: float, target: float) -> float:
+        """Integrate from t towards target; returns the time reached (earlier at an event)."""
+        for t0, t1, n in self._pieces(t, target):
+            self._solve(t0, t1, n, record=True)
+            if self.event is not None:
+                return self.event[1]
+            self._current_to_initial()
+        return target
+
+    # -- deployment ----------------------------------------------------------------------------
+    def _deploy(self, t_end: float):
+        m, rec = self.model, self.rec
+        ls = m.p.ls
+        X, _, _ = m.coords()
+        f1 = rec.tail_distance(X) - ls
+        t_a, state_a = self.prev
+        mbs = m.mbs
+        mbs.systemData.SetSystemState(state_a, exu.ConfigurationType.Initial)
+        Xa, _, _ = m.coords(exu.ConfigurationType.Initial)
+        f0 = rec.tail_distance(Xa) - ls
+        x0, x1 = 0.0, t_end - t_a
+        h = x1
+        for _ in range(3):  # secant iterations on |r_tail - P| = l_s
+            tau = x1 - f1 * (x1 - x0) / (f1 - f0) if f1 != f0 else x1
+            tau = min(max(tau, 1e-9 * h), h)
+            mbs.systemData.SetSystemState(state_a, exu.ConfigurationType.Initial)
+            self._solve(t_a, t_a + tau, 1, record=False)
+            Xc, _, _ = m.coords()
+            x0, f0, x1, f1 = x1, f1, tau, rec.tail_distance(Xc) - ls
+        t_e = t_a + x1
+        # add the segment at the event state
+        sd = mbs.systemData
+        state = sd.GetSystemState(exu.ConfigurationType.Current)
+        X, V, _ = m.coords()
+        r_t, v_t = rec.tail_point(X, V)
+        e = -r_t / max(np.hypot(*r_t), 1e-300)
+        c = r_t + 0.5 * ls * e
+        new_X = [c[0], c[1], math.atan2(e[1], e[0])]
+        new_V = [v_t[0], v_t[1], 0.0]
+        m.add_segment(new_X, new_V)
+        mbs.Assemble()
+        q = np.concatenate([state[0], new_X])
+        v = np.concatenate([state[1], new_V])
+        sd.SetODE2Coordinates(q.tolist(), configuration=exu.ConfigurationType.Initial)
+        sd.SetODE2Coordinates_t(v.tolist(), configuration=exu.ConfigurationType.Initial)
+        sd.SetODE2Coordinates_tt(np.zeros_like(q).tolist(), configuration=exu.ConfigurationType.Initial)
+        ae = np.asarray(sd.GetAECoordinates(configuration=exu.ConfigurationType.Initial))
+        ae[:] = 0.0
+        ae[:len(state[4])] = state[4]
+        sd.SetAECoordinates(ae.tolist(), configuration=exu.ConfigurationType.Initial)
+        rec.on_deploy(t_e, v[1] if m.has_rocket else math.nan)
+        return t_e
+
+    # -- main loop -----------------------------------------------------------------------------
+    def run(self):
+        sc = self.sc
+        t_max = sc.integration.t_max
+        stops = sorted({b for b in sc.thrust.breakpoints_s if 0.0 < b < t_max - _EPS_T} | {t_max}) \
+            if sc.kind == "miclic" else [t_max]
+        t = 0.0
+        status = "t_max"
+        while t < t_max - _EPS_T:
+            target = next(s for s in stops if s > t + _EPS_T)
+            try:
+                t_reached = self._advance(t, target)
+            except SolverFailed as exc:
+                log.warning("%s", exc)
+                status, t = "diverged", (self.prev[0] if self.prev else t)
+                break
+            if self.event is None:
+                t = t_reached
+                continue
+            kind, t_ev = self.event
+            if kind == "deploy":
+                t_e = self._deploy(t_ev)
+                try:
+                    self._advance(t_e, t_ev)
+                except SolverFailed as exc:
+                    log.warning("%s", exc)
+                    status, t = "diverged", t_e
+                    break
+                if self.event is not None and self.event[0] != "deploy":
+                    kind, t_ev = self.event
+                else:
+                    t = t_ev
+                    continue
+            if kind == "impact":
+                status, t = "ok", t_ev
+                break
+            if kind == "diverged":
+                status, t = "diverged", t_ev
+                break
+        return self.rec.summary(status, t), self.rec.history_frame()
+
+
+def simulate_scenario(scenario: miclic.Scenario, settings: ExudynSettings | None = None, history: bool = True):
+    """Run one scenario; returns (summary dict, history DataFrame, wall time s, steps, driver)."""
+    settings = settings or ExudynSettings()
+    drv = Driver(scenario, settings, history)
+    t0 = time.perf_counter()
+    drv.build()
+    summary, hist = drv.run()
+    wall = time.perf_counter() - t0
+    return summary, hist, wall, drv.n_steps, drv

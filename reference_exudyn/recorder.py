@@ -1,0 +1,169 @@
+"""Outputs of MODEL.md section 11 from the accepted states of the Exudyn reference."""
+
+from __future__ import annotations
+
+import math
+
+import exudyn as exu
+import numpy as np
+import pandas as pd
+
+import miclic
+from miclic.outputs import HISTORY_COLUMNS, SUMMARY_KEYS, phi_column
+
+from .loads import base_point, base_velocity, rocket_aero, tail_load
+
+
+class Recorder:
+    """Peaks, events and history samples, updated at every accepted (or located event) state."""
+
+    def __init__(self, scenario: miclic.Scenario, model, history: bool):
+        self.sc = scenario
+        self.model = model
+        self.p = model.p
+        self.history = history
+        self.rows: list[list[float]] = []
+        self.sample_period = scenario.outputs.history_every * scenario.integration.dt  # s
+        self.t_burnout = scenario.thrust.burnout_time_s if scenario.kind == "miclic" else math.nan
+        self.peak_tension = (0.0, math.nan)
+        self.max_aoa = 0.0
+        self.peak_tail_acc = 0.0
+        self.peak_arrest = math.nan
+        self.seg_at_burnout = math.nan
+        self.full_deploy_t = math.nan
+        self.vy_full = math.nan
+        self.impact = None  # (t, x) once the rocket reached the ground
+        self.last = None  # (t, x_R, y_R) of the previous accepted state
+        self.e0 = None
+        self.drift = 0.0
+
+    # -- kinematics of the tail ----------------------------------------------------------------
+    def tail_point(self, X, V):
+        """Tail position (m) and velocity (m/s), (2,) each: output of segment n, or B when n = 0."""
+        m, p = self.model, self.p
+        n = m.n
+        if m.has_rocket and n == 0:
+            return base_point(p, X[0]), base_velocity(p, X[0], V[0])
+        row = n if m.has_rocket else n - 1
+        x, v = X[row], V[row]
+        h = 0.5 * p.ls
+        c, s = math.cos(x[2]), math.sin(x[2])
+        return (np.array([x[0] + h * c, x[1] + h * s]), np.array([v[0] - h * s * v[2], v[1] + h * c * v[2]]))
+
+    def tail_distance(self, X) -> float:
+        """|r_tail - P|, m (P is the origin)."""
+        r, _ = self.tail_point(X, np.zeros_like(X))
+        return float(math.hypot(r[0], r[1]))
+
+    def tail_acceleration(self, X, V, A):
+        """Tail acceleration, m/s^2 (2,)."""
+        m, p = self.model, self.p
+        n = m.n
+        if m.has_rocket and n == 0:
+            x, v, a, h = X[0], V[0], A[0], -p.x_cg
+        else:
+            row = n if m.has_rocket else n - 1
+            x, v, a, h = X[row], V[row], A[row], 0.5 * p.ls
+        c, s = math.cos(x[2]), math.sin(x[2])
+        # a_point = a_c + alpha h n - omega^2 h e
+        return np.array([a[0] - h * s * a[2] - v[2] ** 2 * h * c, a[1] + h * c * a[2] - v[2] ** 2 * h * s])
+
+    def tension(self, X, V) -> float:
+        """|f_1|, N: joint force at the rocket base (or the pin), the pull-out force while n = 0."""
+        m = self.model
+        if m.n == 0:
+            r, v = self.tail_point(X, V)
+            return float(np.hypot(*tail_load(self.p, 0, r, v)))
+        f = m.mbs.GetObjectOutput(m.joints[0], exu.OutputVariableType.Force)
+        return float(math.hypot(f[0], f[1]))
+
+    def energy(self, X, V) -> float:
+        """Kinetic + potential energy of the segments, J."""
+        p = self.p
+        ms = p.seg_mass[: X.shape[0]]
+        J = ms * p.ls**2 / 12.0
+        return float(np.sum(0.5 * ms * (V[:, 0] ** 2 + V[:, 1] ** 2) + 0.5 * J * V[:, 2] ** 2 + ms * p.g * X[:, 1]))
+
+    # -- per accepted state --------------------------------------------------------------------
+    def record(self, t: float, X, V, A):
+        m, p = self.model, self.p
+        n = m.n
+        tension = self.tension(X, V) if n > 0 or m.has_rocket else math.nan
+        if m.has_rocket:
+            if tension > self.peak_tension[0]:
+                self.peak_tension = (tension, t)
+            xr, vr = X[0], V[0]
+            _, _, alpha = rocket_aero(p, vr, xr[2], vr[2])
+            if t < self.t_burnout - 1e-12:
+                self.max_aoa = max(self.max_aoa, abs(math.degrees(alpha)))
+            if abs(t - self.t_burnout) < 1e-9:
+                self.seg_at_burnout = n
+            if n < p.n_total:
+                self.peak_tail_acc = max(self.peak_tail_acc, float(np.hypot(*self.tail_acceleration(X, V, A))))
+            elif p.arrest:
+                r, v = self.tail_point(X, V)
+                fa = float(np.hypot(*tail_load(p, n, r, v)))
+                self.peak_arrest = fa if math.isnan(self.peak_arrest) else max(self.peak_arrest, fa)
+            if self.impact is None and t > self.sc.integration.impact_after and xr[1] <= 0.0 and self.last is not None:
+                t0, x0, y0 = self.last
+                w = (0.0 - y0) / (xr[1] - y0) if xr[1] != y0 else 1.0
+                self.impact = (t0 + w * (t - t0), x0 + w * (xr[0] - x0))
+            self.last = (t, xr[0], xr[1])
+        else:
+            e = self.energy(X, V)
+            if self.e0 is None:
+                self.e0 = e
+            scale = p.g * float(p.seg_mass.sum()) * p.ls * p.n_total
+            if scale > 0:
+                self.drift = max(self.drift, abs(e - self.e0) / scale)
+        if self.history:
+            k = t / self.sample_period
+            if abs(k - round(k)) < 1e-6 and (not self.rows or t > self.rows[-1][0] + 1e-9):
+                self.rows.append(self._row(t, X, V, A, tension))
+
+    def _row(self, t, X, V, A, tension):
+        m, p = self.model, self.p
+        nan = math.nan
+        r, _ = self.tail_point(X, V) if (m.n > 0 or m.has_rocket) else (np.full(2, nan), None)
+        acc = self.tail_acceleration(X, V, A) if (m.n > 0 or m.has_rocket) else np.full(2, nan)
+        if m.has_rocket:
+            xr, vr = X[0], V[0]
+            _, _, alpha = rocket_aero(p, vr, xr[2], vr[2])
+            rocket = [xr[0], xr[1], vr[0], vr[1], math.degrees(xr[2]), math.degrees(alpha),
+                      p.thrust.thrust_at(t), p.rocket_mass(t)]
+            first = 1
+        else:
+            rocket = [nan] * 8
+            first = 0
+        row = [t, *rocket, tension, m.n, r[0], r[1], acc[0], acc[1]]
+        for k in self.sc.outputs.phi_segments:
+            row.append(X[first + k - 1, 2] if k <= m.n else nan)
+        return row
+
+    def on_deploy(self, t_e: float, vy: float):
+        if self.model.n == self.p.n_total:
+            self.full_deploy_t = t_e
+            self.vy_full = vy
+
+    # -- results -------------------------------------------------------------------------------
+    def summary(self, status: str, t_end: float) -> dict:
+        out = {k: math.nan for k in SUMMARY_KEYS}
+        out["status"] = status
+        out["segments_deployed"] = self.model.n
+        out["end_time_s"] = t_end
+        if self.model.has_rocket:
+            if self.impact is not None:
+                out["flight_time_s"], out["range_m"] = self.impact
+                out["end_time_s"] = self.impact[0]
+            out.update(peak_tension_N=self.peak_tension[0], peak_tension_time_s=self.peak_tension[1],
+                       burnout_time_s=self.t_burnout, segments_at_burnout=self.seg_at_burnout,
+                       full_deployment_time_s=self.full_deploy_t, vy_at_full_deployment_mps=self.vy_full,
+                       max_abs_aoa_powered_deg=self.max_aoa, peak_tail_acceleration_mps2=self.peak_tail_acc,
+                       peak_arrest_force_N=self.peak_arrest)
+        else:
+            out["energy_drift_rel"] = self.drift
+        return out
+
+    def history_frame(self) -> pd.DataFrame:
+        cols = [*HISTORY_COLUMNS, *(phi_column(k) for k in self.sc.outputs.phi_segments)]
+        return pd.DataFrame(self.rows, columns=cols)
