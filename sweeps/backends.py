@@ -15,6 +15,7 @@ so no row is lost or written twice.
 from __future__ import annotations
 
 import logging
+import os
 from typing import Any, Callable, Iterable, Iterator
 
 log = logging.getLogger(__name__)
@@ -53,9 +54,9 @@ def import_distributed():
     return dd
 
 
-def _taichi_setup(arch: str) -> None:
+def _taichi_setup(arch: str, cpu_threads: int | None = None) -> None:
     import tmm_taichi
-    tmm_taichi.init(arch=arch)
+    tmm_taichi.init(arch=arch, cpu_threads=cpu_threads)
 
 
 class DaskBackend:
@@ -79,7 +80,11 @@ class DaskBackend:
             log.info("started a Dask LocalCluster with %d workers at %s", len(self._cluster.workers),
                      self._cluster.scheduler_address)
         if init_taichi:
-            self.client.register_plugin(_make_plugin(dd, arch), name="miclic-taichi-init")
+            # on a LocalCluster, share the cores among the workers instead of each taking all of them
+            threads = None
+            if self._cluster is not None:
+                threads = max(1, (os.cpu_count() or 1) // max(1, len(self._cluster.workers)))
+            self.client.register_plugin(_make_plugin(dd, arch, threads), name="miclic-taichi-init")
 
     @property
     def scheduler_address(self) -> str:
@@ -113,17 +118,18 @@ class DaskBackend:
         self.close()
 
 
-def _make_plugin(dd, arch: str):
+def _make_plugin(dd, arch: str, cpu_threads: int | None):
     class TaichiInit(dd.WorkerPlugin):
         """Initialise Taichi once per worker process, when the worker starts (or restarts)."""
 
-        def __init__(self, arch: str):
+        def __init__(self, arch: str, cpu_threads: int | None):
             self.arch = arch
+            self.cpu_threads = cpu_threads
 
         def setup(self, worker):
-            _taichi_setup(self.arch)
+            _taichi_setup(self.arch, self.cpu_threads)
 
-    return TaichiInit(arch)
+    return TaichiInit(arch, cpu_threads)
 
 
 def make_backend(name: str = "local", *, scheduler: str | None = None, n_workers: int | None = None,

@@ -52,7 +52,7 @@ from typing import Any, Mapping
 
 import miclic
 from miclic import ScenarioError, Scenario
-from miclic.loader import parse_key, resolve_scenario_path, set_value, thrust_from_spec
+from miclic.loader import apply_overrides, parse_key, resolve_scenario_path, set_value, thrust_from_spec
 from miclic.thrust import ThrustCurve
 
 TOP_KEYS = ("name", "description", "base", "set", "design", "axes", "run", "envelope")
@@ -61,7 +61,7 @@ AXIS_SPECS = ("values", "linspace", "range")
 DESIGN_KEYS = ("kind", "samples", "seed")
 DESIGNS = ("grid", "lhs")
 RUN_KEYS = ("batch_size", "arch")
-ARCHS = ("cpu", "gpu", "cuda", "vulkan", "metal")
+ARCHS = ("cpu", "cuda")  # what tmm_taichi.init accepts
 THRUST_AXIS_KEYS = ("thrust", "thrust.case", "thrust.eng")
 RANGE_TOL = 1e-9  # relative to the step: range = [20, 60, 1] includes 60
 DEFAULT_BATCH_SIZE = 500
@@ -173,10 +173,7 @@ class SweepDefinition:
         return tuple(a.key for a in self.axes)
 
     def base_scenario(self) -> Scenario:
-        scenario = miclic.load_scenario(self.base_path)
-        for key, value in self.fixed:
-            scenario = set_value(scenario, key, value, self.base_dir)
-        return scenario
+        return apply_overrides(miclic.load_scenario(self.base_path), dict(self.fixed), self.base_dir)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready description (stored in every Parquet file's metadata)."""
@@ -268,9 +265,8 @@ def sweep_from_dict(data: Mapping[str, Any], *, source_path: Path | None = None,
     # fixed overrides: [set] then the caller's
     fixed_spec = data.get("set", {})
     _expect(isinstance(fixed_spec, Mapping), "set", fixed_spec, "a table of dotted keys and values")
-    fixed = list(fixed_spec.items()) + list((overrides or {}).items())
-    for key, value in fixed:
-        scenario = set_value(scenario, key, value, base_dir)
+    fixed = list({**dict(fixed_spec), **dict(overrides or {})}.items())
+    scenario = apply_overrides(scenario, dict(fixed), base_dir)
 
     # axes
     axes_spec = data.get("axes")
@@ -381,7 +377,11 @@ def _axis_from_spec(spec: Any, where: str, scenario: Scenario, base_dir: Path) -
         try:
             set_value(scenario, key, v, base_dir)
         except ScenarioError as exc:
-            raise ScenarioError(f"{where} ({key}): {exc}") from None
+            # an error about this key itself (type, bounds, unknown key) is final; one about another
+            # field (rocket.propellant_mass < rocket.mass) may hold with the other axes' values, and
+            # is left to the check of every point (sweeps.design.validate_points) before any run
+            if str(exc).startswith(f"{key} = ") or "unknown key" in str(exc) or "index" in str(exc):
+                raise ScenarioError(f"{where} ({key}): {exc}") from None
     if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
         raise ScenarioError(f"{where}.{kind} = {raw!r} is invalid: must not repeat a value")
     return Axis(key=key, values=tuple(_freeze(v) for v in values), spec=kind, interval=interval, unit=unit)

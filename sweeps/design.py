@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from typing import Iterable, NamedTuple
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
 
 from miclic import Scenario, ScenarioError
+from miclic.loader import apply_overrides
 
 from .definition import SweepDefinition
 
@@ -88,21 +89,40 @@ def build_scenarios(defn: SweepDefinition, table: pd.DataFrame, base: Scenario |
     for sim_id, row in zip(table.index, table.itertuples(index=False, name=None)):
         key: tuple = ()
         scenario = base
-        for axis, value in zip(axes, row):
-            key = key + (_hashable(value),)
-            cached = cache.get(key)
-            if cached is None:
-                try:
-                    cached = axis.apply(scenario, value, defn.base_dir)
-                except ScenarioError as exc:
-                    shown = ", ".join(f"{a.key}={v!r}" for a, v in zip(axes, row))
-                    raise ScenarioError(f"sweep point sim_id={sim_id} ({shown}) is invalid: {exc}") from None
-                cache[key] = cached
-            scenario = cached
+        try:
+            for axis, value in zip(axes, row):
+                key = key + (_hashable(value),)
+                cached = cache.get(key)
+                if cached is None:
+                    cached = cache[key] = axis.apply(scenario, value, defn.base_dir)
+                scenario = cached
+        except ScenarioError:
+            # a check across tables may fail half-way (axis by axis) yet hold for the whole point
+            scenario = _build_at_once(defn, base, row, sim_id)
         out.append(scenario)
         if len(cache) > 100_000:  # a hypercube never shares prefixes: keep memory flat
             cache = {(): base}
     return out
+
+
+def _build_at_once(defn: SweepDefinition, base: Scenario, row: tuple, sim_id) -> Scenario:
+    """The point from the base in one apply_overrides call (checks across tables run once at the
+    end); as apply_overrides still checks a table after each of its keys, the keys are also tried
+    in reverse order (rocket.propellant_mass before rocket.mass)."""
+    items = [(a.key, v) for a, v in zip(defn.axes, row) if not a.is_thrust]
+    first_error = None
+    for order in (items, items[::-1]):
+        try:
+            scenario = apply_overrides(base, dict(order), defn.base_dir)
+        except ScenarioError as exc:
+            first_error = first_error or exc
+            continue
+        for axis, value in zip(defn.axes, row):
+            if axis.is_thrust:
+                scenario = axis.apply(scenario, value)
+        return scenario
+    shown = ", ".join(f"{a.key}={v!r}" for a, v in zip(defn.axes, row))
+    raise ScenarioError(f"sweep point sim_id={sim_id} ({shown}) is invalid: {first_error}") from None
 
 
 def validate_points(defn: SweepDefinition, table: pd.DataFrame | None = None, chunk: int = 20_000) -> int:
@@ -127,9 +147,3 @@ def sample_points(table: pd.DataFrame, k: int, seed: int = 0) -> pd.DataFrame:
 
 def _hashable(v):
     return tuple(_hashable(x) for x in v) if isinstance(v, (list, tuple)) else v
-
-
-def chunks(items: Iterable, size: int):
-    it = iter(items)
-    while block := list(itertools.islice(it, size)):
-        yield block

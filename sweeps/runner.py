@@ -158,7 +158,7 @@ class SweepRun:
         return {str(k): int(v) for k, v in self.table["status"].value_counts().items()}
 
 
-def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: str = "local", scheduler: str | None = None,
+def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "local", scheduler: str | None = None,
               n_workers: int | None = None, resume: bool = False, overwrite: bool = False,
               batch_size: int | None = None, arch: str | None = None, progress: Any = None,
               on_part: Callable[[int, Path], None] | None = None, solver: Solver | None = None,
@@ -168,6 +168,8 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: str = "loc
     resume: keep the parts of this sweep already on disk and run only the missing batches.
     overwrite: remove a previous sweep's files in out_dir first. Without either, an out_dir that
     already holds parts is an error (nothing is lost by accident).
+    backend: 'local', 'dask', or a backend object (sweeps.backends.LocalBackend/DaskBackend) that
+    the caller owns and closes (to run several sweeps on one cluster).
     progress: an object with `update(n_runs)` (a tqdm bar), told after every batch.
     on_part: called with (batch index, part path) after each part is written.
     """
@@ -201,16 +203,23 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: str = "loc
 
     todo = [b for b in plan if b.index not in done]
     runs_done_before = sum(sizes[i] for i in done)
-    log.info("sweep %s: %d runs in %d batches of up to %d; %d batches already done, %d to run (%s backend)",
-             defn.name, len(table), len(plan), defn.batch_size, len(done), len(todo), backend)
+    log.info("sweep %s: %d runs in %d batches of up to %d; %d batches already done, %d to run",
+             defn.name, len(table), len(plan), defn.batch_size, len(done), len(todo))
     if progress is not None and runs_done_before:
         progress.update(runs_done_before)
 
     tasks = (BatchTask(defn, b, table.iloc[b.start:b.stop], defn.arch, solver) for b in todo)
     solve_s = build_s = 0.0
     runs_now = 0
-    backend_obj = make_backend(backend, scheduler=scheduler, n_workers=n_workers, arch=defn.arch,
-                               **(backend_kwargs or {})) if todo else None
+    owned = isinstance(backend, str)
+    if not owned:
+        backend_obj = backend
+    elif todo:
+        backend_obj = make_backend(backend, scheduler=scheduler, n_workers=n_workers, arch=defn.arch,
+                                   **(backend_kwargs or {}))
+    else:
+        backend_obj = None
+    backend_name = getattr(backend_obj, "name", backend) if backend_obj is not None else str(backend)
     try:
         if backend_obj is not None:
             seen: set[int] = set()
@@ -230,13 +239,13 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: str = "loc
                 if on_part is not None:
                     on_part(result.index, path)
     finally:
-        if backend_obj is not None:
+        if backend_obj is not None and owned:
             backend_obj.close()
 
     gathered = storage.gather(out_dir, defn, len(plan))
     wall = time.perf_counter() - t_start
     run = SweepRun(out_dir=out_dir, table=gathered, n_runs=len(table), n_batches=len(plan), batches_run=len(todo),
-                   batches_skipped=len(done), wall_s=wall, solve_s=solve_s, build_s=build_s, backend=backend,
+                   batches_skipped=len(done), wall_s=wall, solve_s=solve_s, build_s=build_s, backend=backend_name,
                    runs_now=runs_now)
     log.info("sweep %s: %d runs (%d now) in %.1f s, statuses %s", defn.name, len(table), runs_now, wall,
              run.status_counts())
