@@ -177,20 +177,32 @@ def parse_assignments(items: list[str]) -> dict[str, Any]:
 
 
 def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any], base_dir: Path | None = None) -> Scenario:
-    """Apply {dotted key: value} overrides; each one is validated as the TOML value would be."""
+    """Apply {dotted key: value} overrides; each one is validated as the TOML value would be.
+
+    Checks that span tables (a history segment beyond the line's end, say) run once, after all
+    overrides, so their order does not matter."""
+    parts = {f.name: getattr(scenario, f.name) for f in dataclasses.fields(scenario)}
     for key, value in overrides.items():
-        scenario = set_value(scenario, key, value, base_dir)
-    return scenario
+        tokens = parse_key(key)
+        head = tokens[0]
+        if head == "thrust":
+            if len(tokens) != 2 or tokens[1] not in THRUST_KEYS:
+                raise ScenarioError(f"{key} = {value!r} is invalid: thrust overrides are thrust.case, thrust.table or thrust.eng")
+            parts["thrust"] = thrust_from_spec({tokens[1]: value}, base_dir)
+        elif head not in parts or not isinstance(head, str):
+            raise ScenarioError(f"{key} = {value!r} is invalid: unknown key {head!r}; allowed keys are {', '.join(parts)}")
+        elif len(tokens) == 1:
+            if dataclasses.is_dataclass(parts[head]):
+                raise ScenarioError(f"{key} = {value!r} is invalid: {head} is a table; set one of its keys ({head}.KEY=VALUE)")
+            parts[head] = value
+        else:
+            parts[head] = _set(parts[head], tokens[1:], value, key)
+    return Scenario(**parts)
 
 
 def set_value(scenario: Scenario, key: str, value: Any, base_dir: Path | None = None) -> Scenario:
-    """One override. `thrust.case`, `thrust.table` and `thrust.eng` replace the whole curve."""
-    tokens = parse_key(key)
-    if tokens[0] == "thrust":
-        if len(tokens) != 2 or tokens[1] not in THRUST_KEYS:
-            raise ScenarioError(f"{key} = {value!r} is invalid: thrust overrides are thrust.case, thrust.table or thrust.eng")
-        return dataclasses.replace(scenario, thrust=thrust_from_spec({tokens[1]: value}, base_dir))
-    return _set(scenario, tokens, value, key)
+    """One override (see apply_overrides). `thrust.case|table|eng` replace the whole curve."""
+    return apply_overrides(scenario, {key: value}, base_dir)
 
 
 def _set(obj: Any, tokens: list, value: Any, key: str):

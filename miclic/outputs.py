@@ -30,6 +30,9 @@ HISTORY: dict[str, str] = {
 }
 HISTORY_COLUMNS = tuple(HISTORY)
 
+#: Extra history columns of the TMM solver for balance-law checks (rocket + deployed line).
+BALANCE: dict[str, str] = {"momentum_x": "kg m/s", "momentum_y": "kg m/s", "energy_J": "J"}
+
 
 def phi_column(k: int) -> str:
     """History column of the absolute angle of segment k (1-based), rad."""
@@ -37,6 +40,6 @@ def phi_column(k: int) -> str:
 
 
 def history_units(phi_segments) -> dict[str, str]:
-    units = dict(HISTORY)
+    units = dict(HISTORY) | BALANCE
     units.update({phi_column(k): "rad" for k in phi_segments})
     return units

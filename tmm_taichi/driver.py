@@ -1,0 +1,141 @@
+"""Run scenarios through the batch kernel and turn its arrays into tables.
+
+    from tmm_taichi import simulate_batch
+    res = simulate_batch([sc1, sc2, ...], history=[0])   # one kernel launch for the batch
+    res.summary          # DataFrame: one row per scenario, miclic.outputs.SUMMARY_KEYS columns
+    res.histories[0]     # DataFrame: miclic.outputs.HISTORY_COLUMNS + phi_<k>, rad
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+import pandas as pd
+
+from miclic.outputs import BALANCE, HISTORY_COLUMNS, SUMMARY_KEYS, phi_column
+from miclic.scenario import Scenario
+
+from . import layout as L
+from .packing import pack
+from .runtime import current_arch, get_kernel, init, note_compile, timer
+
+log = logging.getLogger(__name__)
+
+_OUT_COLUMNS = {
+    "range_m": L.O_RANGE, "flight_time_s": L.O_TFLIGHT, "peak_tension_N": L.O_PEAKT,
+    "peak_tension_time_s": L.O_PEAKT_T, "segments_at_burnout": L.O_SEG_BURN,
+    "full_deployment_time_s": L.O_TFULL, "vy_at_full_deployment_mps": L.O_VY_FULL,
+    "max_abs_aoa_powered_deg": L.O_AOA_MAX, "peak_tail_acceleration_mps2": L.O_TAILACC_MAX,
+    "peak_arrest_force_N": L.O_ARREST_MAX, "segments_deployed": L.O_NDEP, "energy_drift_rel": L.O_EDRIFT,
+    "end_time_s": L.O_TEND,
+}
+
+
+@dataclass
+class BatchResult:
+    """Outputs of one batch.
+
+    snapshots: {sim: {"burnout" | "full_deployment": (n+1, 4) array}}: the rocket base B, then
+    every deployed output point, as x, y (m), vx, vy (m/s), at that instant."""
+
+    summary: pd.DataFrame
+    histories: dict[int, pd.DataFrame] = field(default_factory=dict)
+    snapshots: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
+    wall_s: float = 0.0
+    arch: str = "cpu"
+
+
+@dataclass
+class SimResult:
+    summary: dict
+    history: pd.DataFrame | None
+    snapshots: dict[str, np.ndarray]
+
+
+def simulate_batch(scenarios: Sequence[Scenario], history: bool | Sequence[int] = False,
+                   arch: str | None = None) -> BatchResult:
+    """Run every scenario in one kernel launch (one thread per simulation).
+
+    history: True for all, False for none, or the indices of the simulations to record.
+    arch: 'cpu' or 'cuda'; defaults to the arch already initialised, else 'cpu'.
+    A simulation whose state becomes non-finite gets status 'diverged'; the others go on.
+    """
+    scenarios = list(scenarios)
+    if not scenarios:
+        raise ValueError("simulate_batch needs at least one scenario")
+    for k, sc in enumerate(scenarios):
+        if not isinstance(sc, Scenario):
+            raise TypeError(f"scenarios[{k}] is a {type(sc).__name__}, not a miclic.Scenario")
+    init(arch or current_arch() or "cpu")
+    if history is True:
+        history_of = list(range(len(scenarios)))
+    elif history is False or history is None:
+        history_of = []
+    else:
+        history_of = sorted({int(i) for i in history})
+        bad = [i for i in history_of if not 0 <= i < len(scenarios)]
+        if bad:
+            raise ValueError(f"history indices {bad} are outside the batch of {len(scenarios)}")
+    packed = pack(scenarios, history_of)
+    kernel = get_kernel()
+    t0 = timer()
+    kernel(*packed.kernel_args())
+    import taichi as ti
+
+    ti.sync()
+    wall = timer() - t0
+    note_compile(wall)
+    return BatchResult(summary=_summary(scenarios, packed.out), histories=_histories(scenarios, packed),
+                       snapshots=_snapshots(packed), wall_s=wall, arch=current_arch())
+
+
+def simulate(scenario: Scenario, history: bool = True, arch: str | None = None) -> SimResult:
+    """One simulation: its summary dict, history DataFrame and line snapshots."""
+    res = simulate_batch([scenario], history=history, arch=arch)
+    return SimResult(summary=res.summary.iloc[0].to_dict(), history=res.histories.get(0),
+                     snapshots=res.snapshots.get(0, {}))
+
+
+def _summary(scenarios, out: np.ndarray) -> pd.DataFrame:
+    data = {"status": [L.STATUS_NAMES.get(int(s), "diverged") for s in out[:, L.O_STATUS]]}
+    for key, col in _OUT_COLUMNS.items():
+        data[key] = out[:, col].copy()
+    data["burnout_time_s"] = [np.nan if sc.kind == "pinned_chain" else sc.thrust.burnout_time_s for sc in scenarios]
+    for key in ("segments_at_burnout", "segments_deployed"):
+        data[key] = pd.array(np.where(np.isnan(data[key]), -1, data[key]).astype(int)).astype("Int64")
+        data[key][data[key] < 0] = pd.NA
+    data["max_abs_aoa_powered_deg"] = np.degrees(data["max_abs_aoa_powered_deg"])
+    pinned = np.array([sc.kind == "pinned_chain" for sc in scenarios])
+    for key in ("max_abs_aoa_powered_deg", "peak_tail_acceleration_mps2"):  # no rocket, no pull-out
+        data[key] = np.where(pinned, np.nan, data[key])
+    df = pd.DataFrame(data)
+    return df[list(SUMMARY_KEYS)]
+
+
+def _histories(scenarios, packed) -> dict[int, pd.DataFrame]:
+    out = {}
+    for slot, sim in enumerate(packed.history_of):
+        rows = int(packed.out[sim, L.O_NHIST])
+        sc = scenarios[sim]
+        cols = list(HISTORY_COLUMNS) + list(BALANCE) + [phi_column(k) for k in sc.outputs.phi_segments]
+        arr = packed.hist[slot, :rows, : len(cols)]
+        df = pd.DataFrame(arr, columns=cols)
+        df["segments_deployed"] = df["segments_deployed"].astype(int)
+        out[sim] = df
+    return out
+
+
+def _snapshots(packed) -> dict[int, dict[str, np.ndarray]]:
+    out = {}
+    for slot, sim in enumerate(packed.history_of):
+        shapes = {}
+        for name, which in (("burnout", L.SNAP_BURNOUT), ("full_deployment", L.SNAP_FULL)):
+            pts = packed.snap[slot, which]
+            keep = ~np.isnan(pts[:, 0])
+            if keep.any():
+                shapes[name] = pts[keep].copy()
+        out[sim] = shapes
+    return out

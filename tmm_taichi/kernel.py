@@ -1,0 +1,699 @@
+"""The Riccati transfer-matrix solver as one Taichi kernel: one thread runs one whole simulation.
+
+Per RK4 stage the chain is visited twice (MODEL.md section 6):
+  backward, tail -> rocket: the Riccati coefficients K_i, b_i of f_i = K_i a_I + b_i;
+  forward, rocket -> tail: angular accelerations, the RK4 update of each segment, and (fused
+  into the same loop) the next stage's sine/cosine, hinge positions, velocities and loads.
+Point loads at an output point (ground, pull-out, arrest) enter the backward sweep as a shift of
+b (the next body "pulls" with -G), which is the same as adding the load and its moment about
+the centroid to that segment.
+
+Events (MODEL.md section 5): thrust breakpoints are substep boundaries; a deployment found at
+the end of a (sub)step is located by three secant re-integrations from the saved start of the
+step, the segment is added there, and the rest of the grid step is integrated.
+
+Every simulation's data is one row of the packed arrays described in `layout.py`.
+"""
+
+
+
+import math
+
+import taichi as ti
+
+from .layout import *  # noqa: F403 -- the column indices are the kernel's vocabulary
+
+PI = math.pi
+TWO_PI = 2.0 * math.pi
+NAN = float("nan")
+
+
+@ti.func
+def func_wrap_pi(a):
+    return a - TWO_PI * ti.floor((a + PI) / TWO_PI)
+
+
+@ti.func
+def func_is_bad(x):
+    """True for NaN and +-inf (x - x is NaN for both; needs fast_math off)."""
+    return not (x - x == 0.0)
+
+
+@ti.func
+def func_thrust_piece(thr: ti.template(), b, npts, t_mid):
+    """Index k of the thrust piece [t_k, t_k+1) holding t_mid; -1 before the table, npts-1 after."""
+    k = -1
+    for j in range(npts):
+        if thr[b, j, TP_T] <= t_mid:
+            k = j
+    return k
+
+
+@ti.func
+def func_thrust_eval(thr: ti.template(), b, npts, kp, itotal, tau):
+    """(thrust N, impulse delivered N s) at time tau on piece kp (exact for linear pieces)."""
+    f = 0.0
+    imp = 0.0
+    if kp >= npts - 1:
+        imp = itotal
+    elif kp >= 0:
+        t0 = thr[b, kp, TP_T]
+        f0 = thr[b, kp, TP_F]
+        slope = (thr[b, kp + 1, TP_F] - f0) / (thr[b, kp + 1, TP_T] - t0)
+        dtau = tau - t0
+        f = f0 + slope * dtau
+        imp = thr[b, kp, TP_I] + f0 * dtau + 0.5 * slope * dtau * dtau
+    return ti.Vector([f, imp])
+
+
+@ti.func
+def func_next_breakpoint(thr: ti.template(), b, npts, t, tol):
+    tb = 1e300
+    for j in range(npts):
+        tj = thr[b, j, TP_T]
+        if tj > t + tol and tj < tb:
+            tb = tj
+    return tb
+
+
+@ti.func
+def func_seg_state(b, i, n, c, s, px, py, vx, vy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
+    """From segment i's stage angle (as c = cos, s = sin) and rate and its input point (position m,
+    velocity m/s): store cos/sin, the output point, the centroid load (gravity + aero) and the point
+    load at the output (ground; pull-out or arrest at the tail). Returns the output point [x, y, vx, vy]."""
+    l = info_f[b, LSEG]
+    om = scr[b, i, OM]
+    ox = px + l * c
+    oy = py + l * s
+    ovx = vx - l * om * s
+    ovy = vy + l * om * c
+    m = seg[b, i, SEG_MASS]
+    d = seg[b, i, SEG_DIAM]
+    rho = info_f[b, RHO]
+    # cross-flow aerodynamics at the centroid, on the air-relative velocity
+    cvx = 0.5 * (vx + ovx) - info_f[b, WIND]
+    cvy = 0.5 * (vy + ovy)
+    vt = cvx * c + cvy * s
+    vnx = cvx - vt * c
+    vny = cvy - vt * s
+    qn = -0.5 * rho * info_f[b, CN] * d * l * ti.sqrt(vnx * vnx + vny * vny)
+    qt = -0.5 * rho * info_f[b, CT] * PI * d * l * ti.abs(vt)
+    scr[b, i, FX] = qn * vnx + qt * vt * c
+    scr[b, i, FY] = qn * vny + qt * vt * s - m * info_f[b, G]
+    gx = 0.0
+    gy = 0.0
+    if info_i[b, GROUND_ON] != 0 and oy < 0.0:
+        nrm = ti.max(0.0, -info_f[b, KG] * oy - info_f[b, CG] * ovy)
+        gy = nrm
+        gx = -info_f[b, MU] * nrm * ti.tanh(ovx / info_f[b, VF])
+    if i == n - 1:
+        ntot = info_i[b, NTOT]
+        if n < ntot:  # pull-out resistance of the next segment, on the tail point
+            coef = -info_f[b, BETA] * seg[b, n, SEG_MASS] / l * ti.sqrt(ovx * ovx + ovy * ovy)
+            gx += coef * ovx
+            gy += coef * ovy
+        elif info_i[b, ARREST_ON] != 0:
+            gx += -info_f[b, KA] * ox - info_f[b, CA] * ovx
+            gy += -info_f[b, KA] * oy - info_f[b, CA] * ovy
+    scr[b, i, CS] = c
+    scr[b, i, SN] = s
+    scr[b, i, PX] = ox
+    scr[b, i, PY] = oy
+    scr[b, i, VX] = ovx
+    scr[b, i, VY] = ovy
+    scr[b, i, GX] = gx
+    scr[b, i, GY] = gy
+    return ti.Vector([ox, oy, ovx, ovy])
+
+
+@ti.func
+def func_base_point(b, info_f: ti.template(), info_i: ti.template(), roc: ti.template()):
+    """Rocket base B (input of segment 1) for the current stage: [x, y, vx, vy]; P for the pinned chain."""
+    out = ti.Vector([0.0, 0.0, 0.0, 0.0])
+    if info_i[b, KIND] == KIND_MICLIC:
+        xcg = info_f[b, XCG]
+        th = roc[b, RTH]
+        q = roc[b, RQ]
+        c = ti.cos(th)
+        s = ti.sin(th)
+        out = ti.Vector([roc[b, RX] - xcg * c, roc[b, RY] - xcg * s,
+                         roc[b, RVX] + xcg * q * s, roc[b, RVY] - xcg * q * c])
+    return out
+
+
+@ti.func
+def func_pass_loads(b, n, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
+    """Full forward pass: geometry and loads of every deployed segment for the current stage state."""
+    p = func_base_point(b, info_f, info_i, roc)
+    for i in range(n):
+        phi = scr[b, i, PHI]
+        p = func_seg_state(b, i, n, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], info_f, info_i, seg, scr)
+    return p
+
+
+@ti.func
+def func_pass_riccati(b, n, info_f: ti.template(), seg: ti.template(), scr: ti.template()):
+    """Backward sweep from the free tail: returns [Kxx, Kxy, Kyy, bx, by] of segment 1."""
+    l = info_f[b, LSEG]
+    kxx = 0.0
+    kxy = 0.0
+    kyy = 0.0
+    bx = 0.0
+    by = 0.0
+    for j in range(n):
+        i = n - 1 - j
+        m = seg[b, i, SEG_MASS]
+        c = scr[b, i, CS]
+        s = scr[b, i, SN]
+        om2 = scr[b, i, OM] * scr[b, i, OM]
+        fx = scr[b, i, FX]
+        fy = scr[b, i, FY]
+        bx -= scr[b, i, GX]
+        by -= scr[b, i, GY]
+        nx = -s
+        ny = c
+        knx = kxx * nx + kxy * ny
+        kny = kxy * nx + kyy * ny
+        kex = kxx * c + kxy * s
+        key = kxy * c + kyy * s
+        wx = l * (0.5 * m * nx + knx)
+        wy = l * (0.5 * m * ny + kny)
+        idn = 1.0 / (m * l * l / 3.0 + l * l * (nx * knx + ny * kny))
+        hh = 0.5 * l * ((nx * fx + ny * fy) + 2.0 * om2 * l * (nx * kex + ny * key) - 2.0 * (nx * bx + ny * by)) * idn
+        scr[b, i, WX] = wx
+        scr[b, i, WY] = wy
+        scr[b, i, IDN] = idn
+        scr[b, i, HH] = hh
+        kxx, kxy, kyy = m + kxx - wx * wx * idn, kxy - wx * wy * idn, m + kyy - wy * wy * idn
+        bx, by = wx * hh - om2 * l * (0.5 * m * c + kex) + bx - fx, wy * hh - om2 * l * (0.5 * m * s + key) + by - fy
+    return ti.Vector([kxx, kxy, kyy, bx, by])
+
+
+@ti.func
+def func_rocket_solve(b, n, tau, kp, kb, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), roc: ti.template()):
+    """Rocket loads and the 3x3 solve for (a_R, qdot) given f_1 = K_1 a_B + b_1 (MODEL.md 2, 6).
+
+    Returns [ax, ay, qdot, f1x, f1y, aoa rad, thrust N, mass kg, a_Bx, a_By]."""
+    res = ti.Vector([0.0, 0.0, 0.0, kb[3], kb[4], 0.0, 0.0, 0.0, 0.0, 0.0])
+    if info_i[b, KIND] == KIND_MICLIC:
+        tf = func_thrust_eval(thr, b, info_i[b, NPTS], kp, info_f[b, ITOTAL], tau)
+        thrust = tf[0]
+        burned = tf[1] / info_f[b, CEFF]
+        m = info_f[b, M0] - burned
+        jr = info_f[b, J0] + burned / info_f[b, MPROP] * (info_f[b, JB] - info_f[b, J0])
+        xcg = info_f[b, XCG]
+        th = roc[b, RTH]
+        q = roc[b, RQ]
+        ux = ti.cos(th)
+        uy = ti.sin(th)
+        nx = -uy
+        ny = ux
+        vax = roc[b, RVX] - info_f[b, WIND]
+        vay = roc[b, RVY]
+        speed = ti.sqrt(vax * vax + vay * vay)
+        fx = thrust * ux
+        fy = thrust * uy - m * info_f[b, G]
+        mom = 0.0
+        aoa = 0.0
+        if speed > 1e-6:
+            aoa = func_wrap_pi(th - ti.atan2(vay, vax))
+            dr = info_f[b, DROCK]
+            qs = 0.5 * info_f[b, RHO] * speed * speed * 0.25 * PI * dr * dr
+            drag = qs * (info_f[b, CD0] + info_f[b, CD2] * aoa * aoa) / speed
+            lift = qs * info_f[b, CLA] * aoa / speed
+            fx += -drag * vax - lift * vay
+            fy += -drag * vay + lift * vax
+            mom = qs * dr * (info_f[b, CMA] * aoa + info_f[b, CMQ] * q * dr / (2.0 * speed))
+        kxx = kb[0]
+        kxy = kb[1]
+        kyy = kb[2]
+        b1x = kb[3]
+        b1y = kb[4]
+        if n == 0:  # no line yet: the pull-out force acts on the base itself (f_1 = -F_pull)
+            bvx = roc[b, RVX] + xcg * q * uy
+            bvy = roc[b, RVY] - xcg * q * ux
+            coef = info_f[b, BETA] * seg[b, 0, SEG_MASS] / info_f[b, LSEG] * ti.sqrt(bvx * bvx + bvy * bvy)
+            b1x = coef * bvx
+            b1y = coef * bvy
+        # centripetal part of a_B: x_cg q^2 u; unknown part: a_R - x_cg qdot n_R
+        cx = xcg * q * q * ux
+        cy = xcg * q * q * uy
+        knx = kxx * nx + kxy * ny
+        kny = kxy * nx + kyy * ny
+        a11 = m + kxx
+        a12 = kxy
+        a22 = m + kyy
+        a13 = -xcg * knx
+        a23 = -xcg * kny
+        a33 = jr + xcg * xcg * (nx * knx + ny * kny)
+        r1 = fx - (kxx * cx + kxy * cy) - b1x
+        r2 = fy - (kxy * cx + kyy * cy) - b1y
+        r3 = mom + xcg * (nx * (kxx * cx + kxy * cy + b1x) + ny * (kxy * cx + kyy * cy + b1y))
+        # symmetric 3x3 solve by cofactors
+        c11 = a22 * a33 - a23 * a23
+        c12 = a13 * a23 - a12 * a33
+        c13 = a12 * a23 - a13 * a22
+        c22 = a11 * a33 - a13 * a13
+        c23 = a12 * a13 - a11 * a23
+        c33 = a11 * a22 - a12 * a12
+        inv_det = 1.0 / (a11 * c11 + a12 * c12 + a13 * c13)
+        ax = (c11 * r1 + c12 * r2 + c13 * r3) * inv_det
+        ay = (c12 * r1 + c22 * r2 + c23 * r3) * inv_det
+        qd = (c13 * r1 + c23 * r2 + c33 * r3) * inv_det
+        abx = ax - xcg * qd * nx + cx
+        aby = ay - xcg * qd * ny + cy
+        res = ti.Vector([ax, ay, qd, kxx * abx + kxy * aby + b1x, kxy * abx + kyy * aby + b1y,
+                         aoa, thrust, m, abx, aby])
+    return res
+
+
+@ti.func
+def func_sincos_small(d):
+    """(sin d, cos d) by Taylor series, exact to rounding for |d| <= 0.2 (the caller checks)."""
+    d2 = d * d
+    sn = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0)))))
+    cs = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0)))))
+    return ti.Vector([sn, cs])
+
+
+@ti.func
+def func_rk4_next(y0, k, acc, s, h):
+    """The RK4 state for the stage after s (s < 3), or the step's end state (s == 3)."""
+    out = 0.0
+    if s == 0 or s == 1:
+        out = y0 + 0.5 * h * k
+    elif s == 2:
+        out = y0 + h * k
+    else:
+        out = y0 + h / 6.0 * acc
+    return out
+
+
+@ti.func
+def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
+    """Forward sweep of stage s: alpha_i and a_O down the chain from a_B, RK4 accumulation, and the
+    next stage's geometry and loads. The rocket's next-stage state must already be in roc.
+
+    Returns [tail_ax, tail_ay, tail_x, tail_y, energy]: the tail acceleration at this stage
+    (a_B when n = 0), and the tail position and (pinned chain only) total energy at the new state."""
+    l = info_f[b, LSEG]
+    w = 1.0
+    if s == 1 or s == 2:
+        w = 2.0
+    aix = ab[0]
+    aiy = ab[1]
+    p = func_base_point(b, info_f, info_i, roc)
+    energy = 0.0
+    g = info_f[b, G]
+    for i in range(n):
+        c = scr[b, i, CS]
+        sn = scr[b, i, SN]
+        om = scr[b, i, OM]
+        alpha = -(scr[b, i, WX] * aix + scr[b, i, WY] * aiy) * scr[b, i, IDN] + scr[b, i, HH]
+        aix += -alpha * l * sn - om * om * l * c
+        aiy += alpha * l * c - om * om * l * sn
+        if s == 0:
+            scr[b, i, PHI0] = scr[b, i, PHI]
+            scr[b, i, OM0] = om
+            scr[b, i, C0] = c
+            scr[b, i, S0] = sn
+            scr[b, i, AP] = om
+            scr[b, i, AO] = alpha
+        else:
+            scr[b, i, AP] += w * om
+            scr[b, i, AO] += w * alpha
+        phi0 = scr[b, i, PHI0]
+        phin = func_rk4_next(phi0, om, scr[b, i, AP], s, h)
+        scr[b, i, PHI] = phin
+        scr[b, i, OM] = func_rk4_next(scr[b, i, OM0], alpha, scr[b, i, AO], s, h)
+        # Inside the step the angle moves little from phi0, whose cos/sin are known: rotate
+        # instead of calling cos/sin (a third of the cost). The step's end state gets exact
+        # cos/sin, so rounding never accumulates across steps.
+        d = phin - phi0
+        cn = 0.0
+        snn = 0.0
+        if s < 3 and ti.abs(d) <= 0.2:
+            r = func_sincos_small(d)
+            c0 = scr[b, i, C0]
+            s0 = scr[b, i, S0]
+            cn = c0 * r[1] - s0 * r[0]
+            snn = s0 * r[1] + c0 * r[0]
+        else:
+            cn = ti.cos(phin)
+            snn = ti.sin(phin)
+        q = func_seg_state(b, i, n, cn, snn, p[0], p[1], p[2], p[3], info_f, info_i, seg, scr)
+        if want_energy:
+            m = seg[b, i, SEG_MASS]
+            vcx = 0.5 * (p[2] + q[2])
+            vcy = 0.5 * (p[3] + q[3])
+            omn = scr[b, i, OM]
+            energy += 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * omn * omn + m * g * 0.5 * (p[1] + q[1])
+        p = q
+    return ti.Vector([aix, aiy, p[0], p[1], energy])
+
+
+@ti.func
+def func_rocket_advance(b, s, h, acc, roc: ti.template()):
+    """RK4 bookkeeping of the rocket for stage s, given its derivative acc = [ax, ay, qdot]."""
+    ks = ti.Vector([roc[b, RVX], roc[b, RVY], acc[0], acc[1], roc[b, RQ], acc[2]])
+    w = 1.0
+    if s == 1 or s == 2:
+        w = 2.0
+    for j in ti.static(range(6)):
+        if s == 0:
+            roc[b, RX0 + j] = roc[b, RX + j]
+            roc[b, RAX + j] = ks[j]
+        else:
+            roc[b, RAX + j] += w * ks[j]
+        roc[b, RX + j] = func_rk4_next(roc[b, RX0 + j], ks[j], roc[b, RAX + j], s, h)
+
+
+@ti.func
+def func_restart(b, n, scr: ti.template(), roc: ti.template()):
+    """Back to the saved start of the step (for a secant re-integration)."""
+    for i in range(n):
+        scr[b, i, PHI] = scr[b, i, PHI0]
+        scr[b, i, OM] = scr[b, i, OM0]
+    for j in ti.static(range(6)):
+        roc[b, RX + j] = roc[b, RX0 + j]
+
+
+@ti.func
+def func_snapshot(b, n, which, slot, info_f: ti.template(), info_i: ti.template(), roc: ti.template(), scr: ti.template(), snap: ti.template()):
+    """Line shape (B, then every output point) of the current stage state, m."""
+    p = func_base_point(b, info_f, info_i, roc)
+    for j in ti.static(range(4)):
+        snap[slot, which, 0, j] = p[j]
+    for i in range(n):
+        snap[slot, which, i + 1, 0] = scr[b, i, PX]
+        snap[slot, which, i + 1, 1] = scr[b, i, PY]
+        snap[slot, which, i + 1, 2] = scr[b, i, VX]
+        snap[slot, which, i + 1, 3] = scr[b, i, VY]
+
+
+@ti.func
+def func_balance(b, n, m_rocket, j_rocket, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
+    """Total momentum [px, py] kg m/s and energy J (kinetic + potential, y = 0 datum) of the
+    rocket and the deployed line, from the current stage state and its loads pass."""
+    g = info_f[b, G]
+    l = info_f[b, LSEG]
+    px = 0.0
+    py = 0.0
+    e = 0.0
+    if info_i[b, KIND] == KIND_MICLIC:
+        vx = roc[b, RVX]
+        vy = roc[b, RVY]
+        px = m_rocket * vx
+        py = m_rocket * vy
+        e = 0.5 * m_rocket * (vx * vx + vy * vy) + 0.5 * j_rocket * roc[b, RQ] ** 2 + m_rocket * g * roc[b, RY]
+    p = func_base_point(b, info_f, info_i, roc)
+    for i in range(n):
+        m = seg[b, i, SEG_MASS]
+        vcx = 0.5 * (p[2] + scr[b, i, VX])
+        vcy = 0.5 * (p[3] + scr[b, i, VY])
+        px += m * vcx
+        py += m * vcy
+        e += 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * scr[b, i, OM] ** 2 + m * g * 0.5 * (p[1] + scr[b, i, PY])
+        p = ti.Vector([scr[b, i, PX], scr[b, i, PY], scr[b, i, VX], scr[b, i, VY]])
+    return ti.Vector([px, py, e])
+
+
+@ti.func
+def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), phi_idx: ti.template(), scr: ti.template(), roc: ti.template(), out: ti.template(), hist: ti.template(), snap: ti.template()):
+    kind = info_i[b, KIND]
+    ntot = info_i[b, NTOT]
+    npts = info_i[b, NPTS]
+    slot = info_i[b, HSLOT]
+    every = info_i[b, HEVERY]
+    dt = info_f[b, DT]
+    tmax = info_f[b, TMAX]
+    l = info_f[b, LSEG]
+    tol = 1e-9 * dt
+    want_energy = kind == KIND_PINNED
+
+    # ---- initial state ----
+    n = 0
+    for i in range(ntot):
+        for j in ti.static(range(N_SCR)):
+            scr[b, i, j] = 0.0
+    for j in ti.static(range(N_ROC)):
+        roc[b, j] = 0.0
+    if kind == KIND_PINNED:
+        n = ntot  # every rod along +x at rest (PHI = OM = 0)
+    else:
+        th = info_f[b, ELEV]
+        xcg = info_f[b, XCG]
+        roc[b, RX] = xcg * ti.cos(th)
+        roc[b, RY] = xcg * ti.sin(th)
+        roc[b, RVX] = info_f[b, V0] * ti.cos(th)
+        roc[b, RVY] = info_f[b, V0] * ti.sin(th)
+        roc[b, RTH] = th
+    for j in ti.static(range(N_OUT)):
+        out[b, j] = NAN
+    out[b, O_STATUS] = STATUS_RUNNING
+    out[b, O_PEAKT] = 0.0
+    out[b, O_PEAKT_T] = 0.0
+    out[b, O_AOA_MAX] = 0.0
+    out[b, O_TAILACC_MAX] = 0.0
+    out[b, O_NHIST] = 0.0
+    if info_i[b, ARREST_ON] != 0:
+        out[b, O_ARREST_MAX] = 0.0
+    if want_energy:
+        out[b, O_EDRIFT] = 0.0
+
+    t = 0.0
+    k = 0  # completed grid steps
+    at_grid = 1
+    last_hist = -1
+    valid = 0  # are the stage loads (CS, SN, PX.., FX.., GX..) those of the current stage state?
+    mode = 0  # 0: normal substep; 1: secant re-integration towards a deployment
+    it = 0
+    h = 0.0
+    hfull = 0.0
+    ta = 0.0
+    ga = 0.0
+    tb = 0.0
+    gb = 0.0
+    gstart = -l
+    done = 0
+    snap_full_pending = 0
+    kp = -1
+    n_iter = 0
+    max_iter = 5 * int(tmax / dt) + 10 * ntot + 1000
+    wdenom = 1.0  # total weight x total length (energy normalisation)
+    if want_energy:
+        mtot = 0.0
+        for i in range(ntot):
+            mtot += seg[b, i, SEG_MASS]
+        wdenom = mtot * info_f[b, G] * ntot * l
+
+    while True:
+        n_iter += 1
+        if mode == 0:
+            tg = (k + 1) * dt
+            h = tg - t
+            tbk = func_next_breakpoint(thr, b, npts, t, tol)
+            if tbk < tg - tol:
+                h = tbk - t
+            hfull = h
+        kp = func_thrust_piece(thr, b, npts, t + 0.5 * h)
+
+        fw = ti.Vector([0.0, 0.0, 0.0, 0.0, 0.0])
+        for s in range(4):
+            tau = t
+            if s == 1 or s == 2:
+                tau = t + 0.5 * h
+            elif s == 3:
+                tau = t + h
+            if valid == 0:
+                pl = func_pass_loads(b, n, info_f, info_i, seg, scr, roc)
+                if want_energy and s == 0 and t == 0.0:
+                    e0 = 0.0
+                    pin = ti.Vector([0.0, 0.0, 0.0, 0.0])
+                    for i in range(n):
+                        m = seg[b, i, SEG_MASS]
+                        e0 += m * info_f[b, G] * 0.5 * (pin[1] + scr[b, i, PY])
+                        pin = ti.Vector([scr[b, i, PX], scr[b, i, PY], 0.0, 0.0])
+                    out[b, O_E0] = e0
+                valid = 1
+            kb = func_pass_riccati(b, n, info_f, seg, scr)
+            rs = func_rocket_solve(b, n, tau, kp, kb, info_f, info_i, seg, thr, roc)
+            ab = ti.Vector([rs[8], rs[9]])
+            hrow = -1
+            if s == 0:
+                # ---- diagnostics of the state at the start of the substep ----
+                tension = ti.sqrt(rs[3] * rs[3] + rs[4] * rs[4])
+                if tension > out[b, O_PEAKT]:
+                    out[b, O_PEAKT] = tension
+                    out[b, O_PEAKT_T] = t
+                if rs[6] > 0.0 and ti.abs(rs[5]) > out[b, O_AOA_MAX]:
+                    out[b, O_AOA_MAX] = ti.abs(rs[5])
+                if n == ntot and n > 0 and info_i[b, ARREST_ON] != 0:
+                    ax_ = -info_f[b, KA] * scr[b, n - 1, PX] - info_f[b, CA] * scr[b, n - 1, VX]
+                    ay_ = -info_f[b, KA] * scr[b, n - 1, PY] - info_f[b, CA] * scr[b, n - 1, VY]
+                    fa = ti.sqrt(ax_ * ax_ + ay_ * ay_)
+                    if fa > out[b, O_ARREST_MAX]:
+                        out[b, O_ARREST_MAX] = fa
+                if kind == KIND_MICLIC and t >= info_f[b, TBURN] - tol and func_is_bad(out[b, O_SEG_BURN]):
+                    out[b, O_SEG_BURN] = n
+                    if slot >= 0:
+                        func_snapshot(b, n, SNAP_BURNOUT, slot, info_f, info_i, roc, scr, snap)
+                if snap_full_pending != 0:
+                    snap_full_pending = 0
+                    if slot >= 0:
+                        func_snapshot(b, n, SNAP_FULL, slot, info_f, info_i, roc, scr, snap)
+                if slot >= 0 and (done != 0 or (mode == 0 and at_grid != 0 and k % every == 0 and k != last_hist)):
+                    last_hist = k
+                    row = int(out[b, O_NHIST])
+                    if row < hist.shape[1]:
+                        hrow = row
+                        out[b, O_NHIST] = row + 1
+                        bp = func_base_point(b, info_f, info_i, roc)
+                        tx = bp[0]
+                        ty = bp[1]
+                        if n > 0:
+                            tx = scr[b, n - 1, PX]
+                            ty = scr[b, n - 1, PY]
+                        hist[slot, row, H_T] = t
+                        hist[slot, row, H_X] = roc[b, RX]
+                        hist[slot, row, H_Y] = roc[b, RY]
+                        hist[slot, row, H_VX] = roc[b, RVX]
+                        hist[slot, row, H_VY] = roc[b, RVY]
+                        hist[slot, row, H_TH] = roc[b, RTH] * 180.0 / PI
+                        hist[slot, row, H_AOA] = rs[5] * 180.0 / PI
+                        hist[slot, row, H_THRUST] = rs[6]
+                        hist[slot, row, H_MASS] = rs[7]
+                        hist[slot, row, H_TENSION] = tension
+                        hist[slot, row, H_NDEP] = n
+                        hist[slot, row, H_TAILX] = tx
+                        hist[slot, row, H_TAILY] = ty
+                        jr = 0.0
+                        if kind == KIND_MICLIC:
+                            burned = (info_f[b, M0] - rs[7]) / info_f[b, MPROP]
+                            jr = info_f[b, J0] + burned * (info_f[b, JB] - info_f[b, J0])
+                        bal = func_balance(b, n, rs[7], jr, info_f, info_i, seg, scr, roc)
+                        hist[slot, row, H_PX] = bal[0]
+                        hist[slot, row, H_PY] = bal[1]
+                        hist[slot, row, H_ENERGY] = bal[2]
+                        for j in range(info_i[b, NPHI]):
+                            hist[slot, row, N_HIST_FIXED + j] = scr[b, phi_idx[b, j], PHI]
+            if kind == KIND_MICLIC:
+                func_rocket_advance(b, s, h, ti.Vector([rs[0], rs[1], rs[2]]), roc)
+            fw = func_pass_forward(b, n, s, h, want_energy and s == 3, ab, info_f, info_i, seg, scr, roc)
+            if s == 0:
+                if n < ntot:
+                    acc = ti.sqrt(fw[0] * fw[0] + fw[1] * fw[1])
+                    if acc > out[b, O_TAILACC_MAX]:
+                        out[b, O_TAILACC_MAX] = acc
+                if hrow >= 0:
+                    hist[slot, hrow, H_TAILAX] = fw[0]
+                    hist[slot, hrow, H_TAILAY] = fw[1]
+                if done != 0:
+                    break
+        if done != 0:
+            break
+
+        # ---- the substep is integrated: the new state is the current stage state ----
+        g = ti.sqrt(fw[2] * fw[2] + fw[3] * fw[3]) - l
+        accept = 1
+        deploy = 0
+        if mode == 0:
+            if kind == KIND_MICLIC and n < ntot and g >= 0.0:
+                mode = 1
+                it = 0
+                ta = 0.0
+                ga = gstart
+                tb = h
+                gb = g
+                accept = 0
+        else:
+            it += 1
+            if it < 3:
+                ta = tb
+                ga = gb
+                tb = h
+                gb = g
+                accept = 0
+            else:
+                deploy = 1
+                mode = 0
+        if accept == 0:
+            hn = tb - gb * (tb - ta) / (gb - ga)
+            if not (hn > 1e-6 * hfull and hn <= hfull):  # also catches NaN
+                hn = 0.5 * (ta + tb)
+                if not (hn > 1e-6 * hfull):
+                    hn = hfull
+            h = hn
+            func_restart(b, n, scr, roc)
+            valid = 0
+            continue
+
+        # ---- accept ----
+        t_prev = t
+        t += h
+        at_grid = 0
+        if ti.abs(t - (k + 1) * dt) <= tol:
+            k += 1
+            t = k * dt
+            at_grid = 1
+        gstart = g
+        if deploy != 0:
+            # new segment at the tail, pointing from the tail to P, moving with the tail
+            scr[b, n, PHI] = ti.atan2(-fw[3], -fw[2])
+            scr[b, n, OM] = 0.0
+            scr[b, n, PHI0] = scr[b, n, PHI]
+            scr[b, n, OM0] = 0.0
+            gstart = ti.sqrt((fw[2] + l * ti.cos(scr[b, n, PHI])) ** 2 + (fw[3] + l * ti.sin(scr[b, n, PHI])) ** 2) - l
+            n += 1
+            valid = 0
+            if n == ntot:
+                out[b, O_TFULL] = t
+                out[b, O_VY_FULL] = roc[b, RVY]
+                snap_full_pending = 1
+        if want_energy:
+            de = ti.abs(fw[4] - out[b, O_E0]) / wdenom
+            if de > out[b, O_EDRIFT] or func_is_bad(de):
+                out[b, O_EDRIFT] = de
+        # ---- end of run? ----
+        bad = func_is_bad(g)
+        for j in ti.static(range(6)):
+            if func_is_bad(roc[b, RX + j]):
+                bad = True
+        if bad:
+            out[b, O_STATUS] = STATUS_DIVERGED
+            done = 1
+        elif kind == KIND_MICLIC and t > info_f[b, TIMPACT] and roc[b, RY] <= 0.0:
+            y0 = roc[b, RY0]
+            frac = y0 / (y0 - roc[b, RY])
+            out[b, O_STATUS] = STATUS_OK
+            out[b, O_TFLIGHT] = t_prev + frac * h
+            out[b, O_RANGE] = roc[b, RX0] + frac * (roc[b, RX] - roc[b, RX0])
+            done = 1
+        elif t >= tmax - tol:
+            out[b, O_STATUS] = STATUS_TMAX
+            done = 1
+        elif n_iter > max_iter:
+            out[b, O_STATUS] = STATUS_DIVERGED
+            done = 1
+    out[b, O_TEND] = t
+    out[b, O_NDEP] = n
+    out[b, O_NSTEPS] = k
+
+
+def make_kernel(block_dim: int):
+    """The batch kernel, with the outer loop's block size fixed at compile time.
+
+    On the CPU a small block (1) spreads even a small batch over every thread; Taichi's default
+    hands each thread a chunk of at least 512 iterations."""
+
+    @ti.kernel
+    def kernel_run(info_f: ti.types.ndarray(dtype=ti.f64, ndim=2), info_i: ti.types.ndarray(dtype=ti.i32, ndim=2),
+                   seg: ti.types.ndarray(dtype=ti.f64, ndim=3), thr: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                   phi_idx: ti.types.ndarray(dtype=ti.i32, ndim=2), scr: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                   roc: ti.types.ndarray(dtype=ti.f64, ndim=2), out: ti.types.ndarray(dtype=ti.f64, ndim=2),
+                   hist: ti.types.ndarray(dtype=ti.f64, ndim=3), snap: ti.types.ndarray(dtype=ti.f64, ndim=4)):
+        ti.loop_config(block_dim=block_dim)
+        for b in range(info_f.shape[0]):
+            func_simulate(b, info_f, info_i, seg, thr, phi_idx, scr, roc, out, hist, snap)
+
+    return kernel_run

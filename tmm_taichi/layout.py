@@ -1,0 +1,61 @@
+"""Column indices of the packed arrays the kernel reads and writes.
+
+Every simulation of a batch is one row of each array; per-segment data is [simulation, segment,
+column], so one simulation's chain is one contiguous block (measured 6-7x faster on CPU than
+[segment, simulation]).
+"""
+
+# info_f[b, :] -- float64 parameters of simulation b (SI units)
+(G, RHO, WIND, M0, MPROP, CEFF, J0, JB, XCG, DROCK, CD0, CD2, CLA, CMA, CMQ,
+ LSEG, CN, CT, KG, CG, MU, VF, BETA, KA, CA, ELEV, V0, DT, TMAX, TIMPACT, TBURN, ITOTAL) = range(32)
+N_INFO_F = 32
+
+# info_i[b, :] -- int32 parameters
+(NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI) = range(8)
+N_INFO_I = 8
+KIND_MICLIC, KIND_PINNED = 0, 1
+
+# seg[b, i, :] -- per-segment constants
+SEG_MASS, SEG_DIAM = range(2)
+N_SEG = 2
+
+# thrust[b, k, :] -- thrust table points: time s, thrust N, impulse delivered up to t_k N s
+TP_T, TP_F, TP_I = range(3)
+N_TP = 3
+
+# scr[b, i, :] -- per-segment working state
+(PHI0, OM0,     # state at the start of the (sub)step: angle rad, rate rad/s
+ PHI, OM,       # state of the current RK4 stage
+ AP, AO,        # RK4 accumulators: sum of w_s * dphi/dt, w_s * domega/dt
+ CS, SN,        # cos, sin of the stage angle
+ PX, PY,        # output point position, m
+ VX, VY,        # output point velocity, m/s
+ FX, FY,        # centroid load: gravity + aerodynamics, N
+ GX, GY,        # point load at the output: ground (+ pull-out or arrest at the tail), N
+ WX, WY, IDN, HH,  # Riccati sweep: w vector, 1/D, h (see MODEL.md section 6)
+ C0, S0,        # cos, sin of PHI0
+ ) = range(22)
+N_SCR = 22
+
+# roc[b, :] -- rocket state and per-simulation scalars carried through the time loop
+(RX0, RY0, RVX0, RVY0, RTH0, RQ0,   # step start
+ RX, RY, RVX, RVY, RTH, RQ,         # current stage
+ RAX, RAY, RAVX, RAVY, RATH, RAQ,   # RK4 accumulators
+ ) = range(18)
+N_ROC = 18
+
+# out[b, :] -- summary outputs (see miclic.outputs.SUMMARY); status codes below
+(O_STATUS, O_RANGE, O_TFLIGHT, O_PEAKT, O_PEAKT_T, O_SEG_BURN, O_TFULL, O_VY_FULL, O_AOA_MAX,
+ O_TAILACC_MAX, O_ARREST_MAX, O_NDEP, O_EDRIFT, O_TEND, O_NHIST, O_NSTEPS, O_E0) = range(17)
+N_OUT = 17
+STATUS_RUNNING, STATUS_OK, STATUS_TMAX, STATUS_DIVERGED = 0, 1, 2, 3
+STATUS_NAMES = {STATUS_OK: "ok", STATUS_TMAX: "t_max", STATUS_DIVERGED: "diverged", STATUS_RUNNING: "diverged"}
+
+# hist[slot, sample, :] -- history columns (miclic.outputs.HISTORY_COLUMNS order), then phi_k
+(H_T, H_X, H_Y, H_VX, H_VY, H_TH, H_AOA, H_THRUST, H_MASS, H_TENSION, H_NDEP,
+ H_TAILX, H_TAILY, H_TAILAX, H_TAILAY,
+ H_PX, H_PY, H_ENERGY) = range(18)  # balance-law extras: total momentum kg m/s, total energy J
+N_HIST_FIXED = 18
+
+# snap[slot, which, point, :] -- line shape: B then every deployed output point: x, y m, vx, vy m/s
+SNAP_BURNOUT, SNAP_FULL = range(2)

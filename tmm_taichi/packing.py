@@ -1,0 +1,95 @@
+"""Scenarios -> the packed numpy arrays the kernel reads (see layout.py)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from miclic.scenario import Scenario
+
+from . import layout as L
+
+
+@dataclass
+class Packed:
+    """The kernel's arrays for one batch (all host numpy; passed to the kernel by reference on CPU)."""
+
+    info_f: np.ndarray
+    info_i: np.ndarray
+    seg: np.ndarray
+    thr: np.ndarray
+    phi_idx: np.ndarray
+    scr: np.ndarray
+    roc: np.ndarray
+    out: np.ndarray
+    hist: np.ndarray
+    snap: np.ndarray
+    history_of: list[int]  # simulation index of each history slot
+
+    def kernel_args(self):
+        return (self.info_f, self.info_i, self.seg, self.thr, self.phi_idx, self.scr, self.roc, self.out,
+                self.hist, self.snap)
+
+
+def history_samples(sc: Scenario) -> int:
+    """Rows reserved for one history: every `history_every` grid steps up to t_max, plus the end."""
+    steps = int(math.ceil(sc.integration.t_max / sc.integration.dt - 1e-9))
+    return steps // sc.outputs.history_every + 3
+
+
+def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
+    nb = len(scenarios)
+    nmax = max(max(sc.line.n_segments for sc in scenarios), 1)
+    pmax = max(max(len(sc.thrust.times_s) for sc in scenarios), 2)
+    phimax = max(max(len(sc.outputs.phi_segments) for sc in scenarios), 1)
+    info_f = np.zeros((nb, L.N_INFO_F))
+    info_i = np.zeros((nb, L.N_INFO_I), dtype=np.int32)
+    seg = np.zeros((nb, nmax + 1, L.N_SEG))  # +1: the "next segment" of a full line reads row n
+    thr = np.zeros((nb, pmax, L.N_TP))
+    phi_idx = np.zeros((nb, phimax), dtype=np.int32)
+    slot_of = {sim: k for k, sim in enumerate(history_of)}
+    for b, sc in enumerate(scenarios):
+        env, r, a, ln, gr = sc.environment, sc.rocket, sc.rocket_aero, sc.line, sc.ground
+        pinned = sc.kind == "pinned_chain"
+        f = info_f[b]
+        f[L.G], f[L.RHO], f[L.WIND] = env.gravity, env.density, env.wind
+        f[L.M0], f[L.MPROP], f[L.CEFF] = r.mass, r.propellant_mass, sc.effective_exhaust_velocity
+        f[L.J0], f[L.JB], f[L.XCG], f[L.DROCK] = r.inertia, r.inertia_burnout, r.x_cg, r.diameter
+        f[L.CD0], f[L.CD2], f[L.CLA], f[L.CMA], f[L.CMQ] = a.cd0, a.cd2, a.cla, a.cma, a.cmq
+        f[L.LSEG], f[L.CN], f[L.CT] = ln.segment_length, ln.cn, ln.ct
+        f[L.KG], f[L.CG], f[L.MU], f[L.VF] = gr.stiffness, gr.damping, gr.friction, gr.friction_velocity
+        f[L.BETA] = sc.pullout.beta
+        f[L.KA], f[L.CA] = sc.arrest.stiffness, sc.arrest.damping
+        f[L.ELEV], f[L.V0] = math.radians(sc.launch.elevation_deg), sc.launch.speed
+        f[L.DT], f[L.TMAX], f[L.TIMPACT] = sc.integration.dt, sc.integration.t_max, sc.integration.impact_after
+        f[L.TBURN], f[L.ITOTAL] = sc.thrust.burnout_time_s, sc.thrust.total_impulse_Ns
+        i = info_i[b]
+        i[L.NTOT] = ln.n_segments
+        i[L.KIND] = L.KIND_PINNED if pinned else L.KIND_MICLIC
+        i[L.GROUND_ON] = int(gr.enabled)
+        i[L.ARREST_ON] = int(sc.arrest.model == "elastic" and not pinned)
+        i[L.NPTS] = 0 if pinned else len(sc.thrust.times_s)  # the chain has no thrust, hence no breakpoints
+        i[L.HSLOT] = slot_of.get(b, -1)
+        i[L.HEVERY] = sc.outputs.history_every
+        i[L.NPHI] = len(sc.outputs.phi_segments)
+        lam, dia = ln.segment_properties()
+        n = len(lam)
+        seg[b, :n, L.SEG_MASS] = np.asarray(lam) * ln.segment_length
+        seg[b, :n, L.SEG_DIAM] = dia
+        seg[b, n:, L.SEG_MASS] = 1.0  # unused padding, kept finite
+        times, forces = np.asarray(sc.thrust.times_s), np.asarray(sc.thrust.thrust_N)
+        np_ = len(times)
+        thr[b, :np_, L.TP_T] = times
+        thr[b, :np_, L.TP_F] = forces
+        thr[b, 1:np_, L.TP_I] = np.cumsum(0.5 * (forces[1:] + forces[:-1]) * np.diff(times))
+        thr[b, np_:, L.TP_T] = times[-1]
+        phi_idx[b, : len(sc.outputs.phi_segments)] = np.asarray(sc.outputs.phi_segments, dtype=np.int32) - 1
+    nh = max(len(history_of), 1)
+    hrows = max([history_samples(scenarios[s]) for s in history_of] or [1])
+    hist = np.full((nh, hrows, L.N_HIST_FIXED + phimax), np.nan)
+    snap = np.full((nh, 2, nmax + 1, 4), np.nan)
+    return Packed(info_f, info_i, seg, thr, phi_idx,
+                  scr=np.zeros((nb, nmax + 1, L.N_SCR)), roc=np.zeros((nb, L.N_ROC)),
+                  out=np.zeros((nb, L.N_OUT)), hist=hist, snap=snap, history_of=list(history_of))

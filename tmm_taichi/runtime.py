@@ -1,0 +1,67 @@
+"""Taichi initialisation: once per process, in one place, never at import."""
+
+from __future__ import annotations
+
+import logging
+import time
+
+log = logging.getLogger(__name__)
+
+_state: dict = {"arch": None, "kernel": None, "compile_s": None}
+ARCHS = ("cpu", "cuda")
+
+
+def init(arch: str = "cpu", *, cpu_threads: int | None = None) -> str:
+    """Initialise Taichi for `arch` ('cpu' or 'cuda') in float64. Idempotent for the same arch.
+
+    Taichi keeps one runtime per process, so asking for another arch after the first call is an
+    error rather than a silent re-initialisation (which would drop every compiled kernel).
+    """
+    import taichi as ti
+
+    if arch not in ARCHS:
+        raise ValueError(f"arch = {arch!r} is invalid: must be one of {', '.join(ARCHS)}")
+    if _state["arch"] == arch:
+        return arch
+    if _state["arch"] is not None:
+        raise RuntimeError(f"Taichi is already initialised for {_state['arch']!r} in this process; cannot switch to {arch!r}")
+    kwargs = dict(arch=ti.cpu if arch == "cpu" else ti.cuda, default_fp=ti.f64, default_ip=ti.i32,
+                  fast_math=False,  # keeps NaN checks and IEEE results (bit-identical batches)
+                  offline_cache=True, log_level=ti.WARN)
+    if cpu_threads:
+        kwargs["cpu_max_num_threads"] = cpu_threads
+    ti.init(**kwargs)
+    got = "cuda" if ti.lang.impl.current_cfg().arch == ti.cuda else "cpu"
+    if got != arch:
+        ti.reset()
+        raise RuntimeError(f"arch = {arch!r} was asked for but Taichi could not start it (no GPU or driver?)")
+    _state["arch"] = arch
+    return arch
+
+
+def current_arch() -> str | None:
+    return _state["arch"]
+
+
+def get_kernel():
+    """The compiled batch kernel for the initialised arch (compiled on first launch)."""
+    if _state["kernel"] is None:
+        from .kernel import make_kernel
+
+        _state["kernel"] = make_kernel(block_dim=1 if _state["arch"] == "cpu" else 64)
+    return _state["kernel"]
+
+
+def note_compile(seconds: float) -> None:
+    if _state["compile_s"] is None:
+        _state["compile_s"] = seconds
+        log.info("TMM kernel compiled and first batch run in %.1f s", seconds)
+
+
+def compile_seconds() -> float | None:
+    """Wall time of the first kernel launch in this process (compile + first run), s."""
+    return _state["compile_s"]
+
+
+def timer() -> float:
+    return time.perf_counter()
