@@ -42,6 +42,7 @@ class Driver:
         self.rec = Recorder(scenario, self.model, history)
         self.event = None
         self.recording = True
+        self.first_post = False
         self.prev = None  # (t, system state) of the last accepted state
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.n_steps = 0
@@ -65,6 +66,7 @@ class Driver:
         self.model.chunk_start = t0
         self.recording = record
         self.event = None
+        self.first_post = True
         err = None
         for rho in (self.settings.spectral_radius, *self.settings.retry_radii):
             ss = simulation_settings(self.settings, rho)
@@ -102,6 +104,12 @@ class Driver:
         if not np.all(np.isfinite(X)) or not np.all(np.isfinite(V)):
             self.event = ("diverged", t)
             return False
+        first, self.first_post = self.first_post, False
+        if not fresh and first and self.prev is not None and abs(t - self.prev[0]) <= _EPS_T:
+            # the start of a chunk at a thrust breakpoint: the same state with the loads after the
+            # breakpoint (right limit), as a solver that samples after its step would see it
+            self.rec.record(t, X, V, A, replace=True)
+            return True
         if fresh:
             self.rec.record(t, X, V, A)
             self.prev = (t, mbs.systemData.GetSystemState(exu.ConfigurationType.Current))

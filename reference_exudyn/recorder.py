@@ -85,7 +85,8 @@ class Recorder:
         return float(np.sum(0.5 * ms * (V[:, 0] ** 2 + V[:, 1] ** 2) + 0.5 * J * V[:, 2] ** 2 + ms * p.g * X[:, 1]))
 
     # -- per accepted state --------------------------------------------------------------------
-    def record(self, t: float, X, V, A):
+    def record(self, t: float, X, V, A, replace: bool = False):
+        """Update peaks, events and history with the state at t; replace: the same t again (right limit)."""
         m, p = self.model, self.p
         n = m.n
         tension = self.tension(X, V) if n > 0 or m.has_rocket else math.nan
@@ -104,6 +105,8 @@ class Recorder:
                 r, v = self.tail_point(X, V)
                 fa = float(np.hypot(*tail_load(p, n, r, v)))
                 self.peak_arrest = fa if math.isnan(self.peak_arrest) else max(self.peak_arrest, fa)
+            if replace:
+                return self._history(t, X, V, A, tension, replace)
             if self.impact is None and t > self.sc.integration.impact_after and xr[1] <= 0.0 and self.last is not None:
                 t0, x0, y0 = self.last
                 w = (0.0 - y0) / (xr[1] - y0) if xr[1] != y0 else 1.0
@@ -116,10 +119,17 @@ class Recorder:
             scale = p.g * float(p.seg_mass.sum()) * p.ls * p.n_total
             if scale > 0:
                 self.drift = max(self.drift, abs(e - self.e0) / scale)
+        self._history(t, X, V, A, tension, replace)
+
+    def _history(self, t, X, V, A, tension, replace):
         if self.history:
             k = t / self.sample_period
-            if abs(k - round(k)) < 1e-6 and (not self.rows or t > self.rows[-1][0] + 1e-9):
-                self.rows.append(self._row(t, X, V, A, tension))
+            if abs(k - round(k)) < 1e-6:
+                if self.rows and abs(t - self.rows[-1][0]) <= 1e-9:
+                    if replace:
+                        self.rows[-1] = self._row(t, X, V, A, tension)
+                else:
+                    self.rows.append(self._row(t, X, V, A, tension))
 
     def _row(self, t, X, V, A, tension):
         m, p = self.model, self.p

@@ -1,0 +1,113 @@
+"""`miclic crosscheck`: compare the TMM solver with the Kane and Exudyn references.
+
+A thin wrapper over `sweeps.crosscheck`: runs the cases, prints the per-quantity table, writes
+it as CSV and markdown, and exits with status 1 if any row fails. `--timing` adds the paper's
+Fig. 3 (wall time per step against N, log-log with fitted slopes) and Fig. 4 (phi_1, phi_50 of
+the N = 100 chain from all three solvers). `--write-docs` writes docs/CROSSCHECK.md and its
+figures (docs/figures/crosscheck_*.png).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+log = logging.getLogger("miclic.crosscheck")
+
+DOCS = Path("docs/CROSSCHECK.md")
+FIG_DIR = Path("docs/figures")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    parser.epilog = (
+        "cases: chain_<N> (validation chain; TMM vs Kane and vs Exudyn), paper_case<k> (paper_2019 thrust\n"
+        "case k = 1..4; TMM vs Exudyn), paper_case<k>_short (the line shortened to 20 m + 10 m)\n\n"
+        "examples:\n"
+        "  miclic crosscheck                          # chain_10, chain_100, paper_case1..4\n"
+        "  miclic crosscheck --quick                  # chain_10 and paper_case1_short (about a minute)\n"
+        "  miclic crosscheck --cases chain_10,paper_case2\n"
+        "  miclic crosscheck --timing --write-docs    # everything, into docs/CROSSCHECK.md\n"
+        "tolerances: TMM vs Kane 1e-8 rad, TMM vs Exudyn 1e-5 rad (chain); range and flight time 0.5 %,\n"
+        "peak tension 2 %, segments at burnout 1, full deployment time 0.5 %, max |AoA| 2 % or 0.1 deg")
+    parser.add_argument("--cases", default=None, metavar="LIST",
+                        help="comma-separated case names (default: chain_10,chain_100,paper_case1..4)")
+    parser.add_argument("--quick", action="store_true", help="only chain_10 and paper_case1_short")
+    parser.add_argument("--exudyn-dt-chain", type=float, default=None, metavar="S",
+                        help="Exudyn step on the chain in s (default 1e-4)")
+    parser.add_argument("--exudyn-dt-paper", type=float, default=None, metavar="S",
+                        help="Exudyn step on paper_2019 in s (default 5e-4)")
+    parser.add_argument("-o", "--out", type=Path, default=Path("results/crosscheck"),
+                        help="directory for crosscheck.csv, crosscheck.md and, with --timing, timing.csv and the "
+                             "figures (default: results/crosscheck)")
+    parser.add_argument("--timing", action="store_true",
+                        help="also measure wall time per step against N (paper Fig. 3) and plot phi_1, phi_50 of "
+                             "the N = 100 chain (Fig. 4)")
+    parser.add_argument("--timing-ns", default="10,25,50,100,150,200", metavar="LIST",
+                        help="chain sizes for --timing (default 10,25,50,100,150,200)")
+    parser.add_argument("--timing-t-max", type=float, default=0.2, metavar="S",
+                        help="simulated time per timing run in s (default 0.2, i.e. 200 steps of 1e-3 s)")
+    parser.add_argument("--batch", type=int, default=64, help="TMM batch size for --timing (default 64)")
+    parser.add_argument("--arch", default=None, help="Taichi arch for TMM: cpu or cuda (default cpu)")
+    parser.add_argument("--write-docs", action="store_true",
+                        help="write docs/CROSSCHECK.md and docs/figures/crosscheck_*.png (run from the repository root)")
+
+
+def _cases(args):
+    from sweeps import crosscheck as cc
+
+    if args.quick:
+        return cc.quick_cases()
+    if args.cases:
+        return [cc.case_by_name(name.strip()) for name in args.cases.split(",") if name.strip()]
+    return cc.default_cases()
+
+
+def main(args) -> int:
+    from sweeps import crosscheck as cc
+
+    cases = _cases(args)
+    print(f"cross-check: {', '.join(c.name for c in cases)}", file=sys.stderr)
+    runs = cc.run_cases(cases, exudyn_dt_chain=args.exudyn_dt_chain, exudyn_dt_paper=args.exudyn_dt_paper,
+                        arch=args.arch, progress=lambda name: print(f"  done: {name}", file=sys.stderr))
+    table = cc.compare(runs)
+    paths = cc.write_table(table, args.out)
+    print(cc.to_markdown(table))
+    timing_df = None
+    figures = {}
+    if args.timing:
+        ns = [int(x) for x in args.timing_ns.split(",") if x.strip()]
+        timing_df = cc.timing(ns, t_max=args.timing_t_max, batch=args.batch, arch=args.arch,
+                              progress=lambda what: print(f"  timed: {what}", file=sys.stderr))
+        fig_dir = FIG_DIR if args.write_docs else args.out
+        timing_df.to_csv(args.out / "timing.csv", index=False)
+        cc.plot_timing(timing_df, path=fig_dir / "crosscheck_timing.png")
+        hist = _chain100_histories(runs, cc)
+        cc.plot_phi(hist, (1, 50), path=fig_dir / "crosscheck_phi.png")
+        figures = {"wall time per step against N": "figures/crosscheck_timing.png",
+                   "phi_1 and phi_50, N = 100": "figures/crosscheck_phi.png"}
+        print(f"timing: {args.out / 'timing.csv'}; slopes " +
+              ", ".join(f"{k} {v:.2f}" for k, v in cc.fitted_slopes(timing_df).items()))
+        if args.write_docs:
+            timing_df.to_csv(FIG_DIR / "crosscheck_timing.csv", index=False)
+    if args.write_docs:
+        command = "miclic crosscheck" + (" --timing" if args.timing else "") + " --write-docs"
+        if args.cases or args.quick:
+            command += " --quick" if args.quick else f" --cases {args.cases}"
+        DOCS.parent.mkdir(parents=True, exist_ok=True)
+        DOCS.write_text(cc.crosscheck_markdown(table, runs, timing_df, figures, command) + "\n", encoding="utf-8")
+        print(f"wrote {DOCS}")
+    n_fail = int((~table.passed).sum())
+    print(f"{len(table)} rows, {n_fail} failed; table: {paths['csv']}, {paths['md']}", file=sys.stderr)
+    return 1 if n_fail else 0
+
+
+def _chain100_histories(runs, cc):
+    for cr in runs:
+        if cr.case.name == "chain_100":
+            return {name: r.history for name, r in cr.runs.items()}
+    log.info("chain_100 not among the cases: running it for the phi plot")
+    cr = cc.run_cases([cc.chain_case(100)])[0]
+    return {name: r.history for name, r in cr.runs.items()}
