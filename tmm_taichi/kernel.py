@@ -26,6 +26,7 @@ from .layout import *  # noqa: F403 -- the column indices are the kernel's vocab
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 NAN = float("nan")
+LIMIT_POS = 1e7  # |position| m, |velocity| m/s, |rate| rad/s beyond which a run is 'diverged'
 
 
 @ti.func
@@ -655,9 +656,11 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
             if de > out[b, O_EDRIFT] or func_is_bad(de):
                 out[b, O_EDRIFT] = de
         # ---- end of run? ----
-        bad = func_is_bad(g)
+        # Non-finite, or so large that only a numerical blow-up explains it (RK4 past its
+        # stability limit grows by orders of magnitude per step but may pass the ground first).
+        bad = func_is_bad(g) or ti.abs(g) > LIMIT_POS
         for j in ti.static(range(6)):
-            if func_is_bad(roc[b, RX + j]):
+            if func_is_bad(roc[b, RX + j]) or ti.abs(roc[b, RX + j]) > LIMIT_POS:
                 bad = True
         if bad:
             out[b, O_STATUS] = STATUS_DIVERGED

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import time
 
@@ -27,10 +29,11 @@ def init(arch: str = "cpu", *, cpu_threads: int | None = None) -> str:
         raise RuntimeError(f"Taichi is already initialised for {_state['arch']!r} in this process; cannot switch to {arch!r}")
     kwargs = dict(arch=ti.cpu if arch == "cpu" else ti.cuda, default_fp=ti.f64, default_ip=ti.i32,
                   fast_math=False,  # keeps NaN checks and IEEE results (bit-identical batches)
-                  offline_cache=True, log_level=ti.WARN)
+                  offline_cache=True)  # log level from TI_LOG_LEVEL (set to warn in __init__)
     if cpu_threads:
         kwargs["cpu_max_num_threads"] = cpu_threads
-    ti.init(**kwargs)
+    with contextlib.redirect_stdout(io.StringIO()):  # ti.init prints "[Taichi] Starting on arch=..."
+        ti.init(**kwargs)
     got = "cuda" if ti.lang.impl.current_cfg().arch == ti.cuda else "cpu"
     if got != arch:
         ti.reset()
