@@ -1,0 +1,70 @@
+"""Batches: a simulation's result does not depend on its batch; a blow-up is a status."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from conftest import chain, paper
+
+
+def _mixed_batch():
+    """64 different scenarios: four thrust cases, elevations, pick-up factors, line lengths and
+    masses, end times, and two validation chains."""
+    scs = []
+    rng = np.random.default_rng(7)
+    for k in range(62):
+        scs.append(paper((k % 4) + 1, **{
+            "launch.elevation_deg": float(20 + rng.integers(0, 41)),
+            "pullout.beta": float(rng.choice([0.0, 0.25, 1.0])),
+            "line.sections[0].length": float(rng.choice([40, 100])),
+            "line.sections[1].linear_mass": float(rng.uniform(0.3, 1.0)),
+            "integration.t_max": float(rng.choice([1.5, 3.0])),
+            "outputs.history_every": 5,
+            "outputs.phi_segments": [1, 40],
+        }))
+    scs.insert(10, chain(10, **{"integration.t_max": 0.5}))
+    scs.insert(40, chain(5, **{"integration.t_max": 0.5}))
+    return scs
+
+
+def test_batch_invariance_bit_identical(tmm):
+    scs = _mixed_batch()
+    assert len(scs) == 64
+    batch = tmm.simulate_batch(scs, history=[10, 17, 40, 63])
+    for k in (10, 17, 40, 63):
+        alone = tmm.simulate_batch([scs[k]], history=True)
+        pd.testing.assert_frame_equal(alone.summary.reset_index(drop=True),
+                                      batch.summary.iloc[[k]].reset_index(drop=True), check_exact=True)
+        pd.testing.assert_frame_equal(alone.histories[0], batch.histories[k], check_exact=True)
+    assert set(batch.summary["status"]) <= {"ok", "t_max"}
+
+
+def test_divergence_is_a_status_and_spares_the_batch(tmm):
+    stiff = paper(1, **{"arrest.stiffness": 1e9})  # RK4 far past its stability limit once arrested
+    res = tmm.simulate_batch([paper(1), stiff, paper(4)])
+    status = list(res.summary["status"])
+    assert status == ["ok", "diverged", "ok"]
+    row = res.summary.iloc[1]
+    assert np.isnan(row["range_m"]) and row["end_time_s"] > row["full_deployment_time_s"]
+    alone = tmm.simulate_batch([paper(4)]).summary
+    assert alone.iloc[0]["range_m"] == res.summary.iloc[2]["range_m"]
+
+
+def test_t_max_status_and_summary_keys(tmm):
+    from miclic.outputs import SUMMARY_KEYS
+
+    res = tmm.simulate(paper(2, **{"integration.t_max": 1.0}), history=True)
+    s = res.summary
+    assert list(s) == list(SUMMARY_KEYS)
+    assert s["status"] == "t_max" and np.isnan(s["range_m"]) and pd.isna(s["segments_at_burnout"])
+    assert 0 < s["segments_deployed"] < 150
+    assert res.history["t"].iloc[-1] == pytest.approx(1.0)
+
+
+def test_bad_batches_are_rejected_clearly(tmm):
+    with pytest.raises(ValueError, match="at least one scenario"):
+        tmm.simulate_batch([])
+    with pytest.raises(TypeError, match="not a miclic.Scenario"):
+        tmm.simulate_batch([{"rocket": 1}])
+    with pytest.raises(ValueError, match="outside the batch"):
+        tmm.simulate_batch([paper(1)], history=[3])

@@ -1,0 +1,113 @@
+"""The TMM solver against analytic results and balance laws (MODEL.md sections 5, 6, 10)."""
+
+import numpy as np
+import pytest
+
+from conftest import chain, paper
+
+G = 9.81
+
+
+@pytest.mark.parametrize("length", [1.0, 2.0])
+def test_single_pinned_rod_at_release(tmm, length):
+    """A rod pinned at one end, released horizontal: alpha = -3g/(2l), vertical pin force m g/4."""
+    sc = chain(1, **{"line.segment_length": length, "line.sections[0].length": length,
+                     "line.sections[0].linear_mass": 1.0, "outputs.history_every": 1, "integration.t_max": 0.01})
+    h = tmm.simulate(sc).history
+    m = length * 1.0
+    alpha = -3.0 * G / (2.0 * length)
+    first = h.iloc[0]
+    assert first["t"] == 0.0
+    assert first["tension_N"] == pytest.approx(m * G / 4.0, rel=1e-12)
+    # the free end accelerates with alpha * l along the normal (0, 1) at release
+    assert first["tail_ax"] == pytest.approx(0.0, abs=1e-12)
+    assert first["tail_ay"] == pytest.approx(alpha * length, rel=1e-12)
+    # and the angle follows phi = alpha t^2 / 2 for small t (phi''' = 0 at release)
+    t1 = h.iloc[1]
+    assert t1["phi_1"] == pytest.approx(0.5 * alpha * t1["t"] ** 2, rel=1e-5)
+
+
+@pytest.mark.parametrize("n", [10, 100])
+def test_validation_chain_conserves_energy(tmm, n):
+    """No aero, ground or pull: total energy is conserved to RK4 accuracy over 2 s at dt = 1e-3."""
+    res = tmm.simulate(chain(n, **{"outputs.phi_segments": [1]}))
+    assert res.summary["status"] == "t_max" and res.summary["end_time_s"] == pytest.approx(2.0)
+    assert res.summary["energy_drift_rel"] < 1e-9
+    # the independent balance columns tell the same story
+    e = res.history["energy_J"].to_numpy()
+    scale = n * 1.0 * G * n * 1.0  # total weight x total length
+    assert np.max(np.abs(e - e[0])) / scale < 1e-9
+    assert res.history["phi_1"].iloc[-1] < -0.5  # and it did swing
+
+
+def _final_angles(tmm, dt, n=10, t_end=1.0):
+    sc = chain(n, **{"integration.dt": dt, "integration.t_max": t_end, "outputs.history_every": 1000})
+    h = tmm.simulate(sc).history
+    last = h.iloc[-1]
+    assert last["t"] == pytest.approx(t_end, abs=1e-12)
+    return np.array([last[f"phi_{k}"] for k in range(1, n + 1)])
+
+
+def test_rk4_is_fourth_order(tmm):
+    """Error ratio about 16 between dt and dt/2, measured against a dt/8 run."""
+    dt = 4e-3
+    ref = _final_angles(tmm, dt / 8)
+    e1 = np.max(np.abs(_final_angles(tmm, dt) - ref))
+    e2 = np.max(np.abs(_final_angles(tmm, dt / 2) - ref))
+    ratio = e1 / e2
+    assert 1e-9 < e1 < 1e-3
+    assert 12.0 < ratio < 20.0, f"error ratio {ratio:.2f} (errors {e1:.3e}, {e2:.3e})"
+
+
+def _free_flight():
+    """paper_2019 without air, ground, pull-out or arrest after deployment: free flight once the
+    line is out and the motor is spent."""
+    return paper(1, **{"environment.air_density": 0.0, "ground.enabled": False, "arrest.model": "none",
+                       "outputs.history_every": 5})
+
+
+def test_momentum_changes_only_by_gravity_in_free_flight(tmm):
+    res = tmm.simulate(_free_flight())
+    s, h = res.summary, res.history
+    assert s["segments_deployed"] == 150 and s["full_deployment_time_s"] < s["flight_time_s"]
+    free = h[(h["t"] > max(s["full_deployment_time_s"], s["burnout_time_s"]) + 1e-6) & (h.index < len(h) - 1)]
+    assert len(free) > 50
+    total_mass = 45.0 + 725.0
+    dt = free["t"].to_numpy() - free["t"].iloc[0]
+    dpx = free["momentum_x"].to_numpy() - free["momentum_x"].iloc[0]
+    dpy = free["momentum_y"].to_numpy() - free["momentum_y"].iloc[0]
+    scale = total_mass * G * dt[-1]
+    assert np.max(np.abs(dpx)) / scale < 1e-8
+    assert np.max(np.abs(dpy + total_mass * G * dt)) / scale < 1e-8
+    # and with nothing dissipating, the energy stays put too
+    e = free["energy_J"].to_numpy()
+    assert np.max(np.abs(e - e[0])) / abs(e[0]) < 1e-8
+
+
+def test_deployment_keeps_joints_continuous(tmm):
+    """At the located deployment the old tail was l_s from P: the new segment spans tail -> P,
+    moves with the tail (zero angular rate), and every joint still sits l_s from its neighbour."""
+    res = tmm.simulate(paper(4))
+    pts = res.snapshots["full_deployment"]
+    assert pts.shape == (151, 4)
+    spacing = np.hypot(*np.diff(pts[:, :2], axis=0).T)
+    assert np.max(np.abs(spacing - 1.0)) < 1e-12
+    assert np.hypot(*pts[-1, :2]) < 1e-9  # new tail exactly at P: the event was located
+    np.testing.assert_allclose(pts[-1, 2:], pts[-2, 2:], rtol=0, atol=1e-12)  # same velocity as the old tail
+    assert np.hypot(*pts[-2, 2:]) > 1.0  # and that tail was moving
+    # The rocket velocity is continuous through every event: a jump would show in the second
+    # difference at its full size. The acceleration may jump (a new segment adds its weight and
+    # inertia, with no impulse), which gives a second difference of about delta_a * dt ~ 1e-2.
+    h = tmm.simulate(paper(4, **{"outputs.history_every": 1, "integration.t_max": 1.0})).history
+    assert h["segments_deployed"].iloc[-1] > 20
+    for col in ("vx", "vy"):
+        assert np.max(np.abs(np.diff(h[col].to_numpy(), 2))) < 0.05, col
+
+
+def test_paper_case_converges_in_dt(tmm):
+    """dt = 1e-3 against 2.5e-4: range and flight time agree to 1e-4 (events located in the step)."""
+    coarse = tmm.simulate(paper(1), history=False).summary
+    fine = tmm.simulate(paper(1, **{"integration.dt": 2.5e-4}), history=False).summary
+    for key in ("range_m", "flight_time_s"):
+        assert coarse[key] == pytest.approx(fine[key], rel=1e-4), key
+    assert coarse["segments_deployed"] == 150
