@@ -26,9 +26,10 @@ TASK_RETRIES = 3
 
 
 class LocalBackend:
-    """Run every task here, one after the other."""
+    """Run every task here, one after the other (on the calling thread)."""
 
     name = "local"
+    solver_thread = False
 
     def map(self, fn: Callable[[Any], Any], tasks: Iterable[Any]) -> Iterator[Any]:
         for task in tasks:
@@ -54,15 +55,32 @@ def import_distributed():
     return dd
 
 
+_SOLVER_THREAD: list = []
+
+
+def solver_thread():
+    """This process's one thread for Taichi work (a single-thread executor, made on first use).
+
+    Taichi's LLVM runtime may only be used from the thread that initialised it, while a Dask
+    worker runs tasks on its executor threads (several, with --nthreads > 1) and plugins on its
+    event-loop thread; so on a worker the init and every kernel launch go through this thread.
+    """
+    if not _SOLVER_THREAD:
+        from concurrent.futures import ThreadPoolExecutor
+        _SOLVER_THREAD.append(ThreadPoolExecutor(max_workers=1, thread_name_prefix="miclic-taichi"))
+    return _SOLVER_THREAD[0]
+
+
 def _taichi_setup(arch: str, cpu_threads: int | None = None) -> None:
     import tmm_taichi
-    tmm_taichi.init(arch=arch, cpu_threads=cpu_threads)
+    solver_thread().submit(tmm_taichi.init, arch=arch, cpu_threads=cpu_threads).result()
 
 
 class DaskBackend:
     """Batches as Dask tasks (`client.map`), results as they complete."""
 
     name = "dask"
+    solver_thread = True  # run the solver on each worker's Taichi thread (see solver_thread())
 
     def __init__(self, scheduler: str | None = None, n_workers: int | None = None, arch: str = "cpu",
                  init_taichi: bool = True, **cluster_kwargs):

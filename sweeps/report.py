@@ -72,9 +72,9 @@ def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec
     for q in spec.quantities:
         frames = []
         for prof in profiles(df, spec):
-            g = quantity_grid(df, q, spec, prof)
+            g = quantity_grid(df, q, spec, prof).reset_index()
             g.insert(0, spec.by, prof)
-            frames.append(g.reset_index())
+            frames.append(g)
         wide = pd.concat(frames, ignore_index=True)
         wide.columns = [str(c) for c in wide.columns]
         wide.to_csv(tables / f"{q}.csv", index=False)

@@ -54,6 +54,7 @@ class BatchTask:
     rows: pd.DataFrame
     arch: str = "cpu"
     solver: Solver | None = None
+    solver_thread: bool = False  # on a Dask worker: call the solver on the process's Taichi thread
 
 
 @dataclasses.dataclass
@@ -73,7 +74,11 @@ def run_batch(task: BatchTask) -> BatchResult:
     scenarios = build_scenarios(task.defn, task.rows)
     t1 = time.perf_counter()
     with _SOLVER_LOCK:
-        summary, errors = _solve_guarded(solver, scenarios, task.arch)
+        if task.solver_thread:
+            from .backends import solver_thread
+            summary, errors = solver_thread().submit(_solve_guarded, solver, scenarios, task.arch).result()
+        else:
+            summary, errors = _solve_guarded(solver, scenarios, task.arch)
     t2 = time.perf_counter()
     table = assemble_rows(task.defn, task.rows, summary, errors)
     return BatchResult(task.batch.index, table, t1 - t0, t2 - t1, socket.gethostname())
@@ -208,7 +213,6 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
     if progress is not None and runs_done_before:
         progress.update(runs_done_before)
 
-    tasks = (BatchTask(defn, b, table.iloc[b.start:b.stop], defn.arch, solver) for b in todo)
     solve_s = build_s = 0.0
     runs_now = 0
     owned = isinstance(backend, str)
@@ -219,6 +223,8 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
                                    **(backend_kwargs or {}))
     else:
         backend_obj = None
+    on_thread = bool(getattr(backend_obj, "solver_thread", False))
+    tasks = (BatchTask(defn, b, table.iloc[b.start:b.stop], defn.arch, solver, on_thread) for b in todo)
     backend_name = getattr(backend_obj, "name", backend) if backend_obj is not None else str(backend)
     try:
         if backend_obj is not None:
