@@ -46,6 +46,7 @@ class BatchResult:
     snapshots: dict[int, dict[str, np.ndarray]] = field(default_factory=dict)
     wall_s: float = 0.0
     arch: str = "cpu"
+    segment_stages: float = 0.0  # segment evaluations in all RK4 stages of the batch (work done)
 
 
 @dataclass
@@ -89,7 +90,8 @@ def simulate_batch(scenarios: Sequence[Scenario], history: bool | Sequence[int] 
     wall = timer() - t0
     note_compile(wall)
     return BatchResult(summary=_summary(scenarios, packed.out), histories=_histories(scenarios, packed),
-                       snapshots=_snapshots(packed), wall_s=wall, arch=current_arch())
+                       snapshots=_snapshots(packed), wall_s=wall, arch=current_arch(),
+                       segment_stages=float(packed.out[:, L.O_SEGSTAGES].sum()))
 
 
 def simulate(scenario: Scenario, history: bool = True, arch: str | None = None) -> SimResult:

@@ -457,6 +457,7 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
     out[b, O_AOA_MAX] = 0.0
     out[b, O_TAILACC_MAX] = 0.0
     out[b, O_NHIST] = 0.0
+    out[b, O_SEGSTAGES] = 0.0
     if info_i[b, ARREST_ON] != 0:
         out[b, O_ARREST_MAX] = 0.0
     if want_energy:
@@ -518,6 +519,7 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
                     out[b, O_E0] = e0
                 valid = 1
             kb = func_pass_riccati(b, n, info_f, seg, scr)
+            out[b, O_SEGSTAGES] += n
             rs = func_rocket_solve(b, n, tau, kp, kb, info_f, info_i, seg, thr, roc)
             ab = ti.Vector([rs[8], rs[9]])
             hrow = -1

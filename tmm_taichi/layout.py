@@ -46,8 +46,9 @@ N_ROC = 18
 
 # out[b, :] -- summary outputs (see miclic.outputs.SUMMARY); status codes below
 (O_STATUS, O_RANGE, O_TFLIGHT, O_PEAKT, O_PEAKT_T, O_SEG_BURN, O_TFULL, O_VY_FULL, O_AOA_MAX,
- O_TAILACC_MAX, O_ARREST_MAX, O_NDEP, O_EDRIFT, O_TEND, O_NHIST, O_NSTEPS, O_E0) = range(17)
-N_OUT = 17
+ O_TAILACC_MAX, O_ARREST_MAX, O_NDEP, O_EDRIFT, O_TEND, O_NHIST, O_NSTEPS, O_E0,
+ O_SEGSTAGES) = range(18)  # segment-stage evaluations done (the benchmark's unit of work)
+N_OUT = 18
 STATUS_RUNNING, STATUS_OK, STATUS_TMAX, STATUS_DIVERGED = 0, 1, 2, 3
 STATUS_NAMES = {STATUS_OK: "ok", STATUS_TMAX: "t_max", STATUS_DIVERGED: "diverged", STATUS_RUNNING: "diverged"}
 

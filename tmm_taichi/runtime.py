@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import os
 import io
 import logging
 import time
@@ -13,7 +14,7 @@ _state: dict = {"arch": None, "kernel": None, "compile_s": None}
 ARCHS = ("cpu", "cuda")
 
 
-def init(arch: str = "cpu", *, cpu_threads: int | None = None) -> str:
+def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bool = True) -> str:
     """Initialise Taichi for `arch` ('cpu' or 'cuda') in float64. Idempotent for the same arch.
 
     Taichi keeps one runtime per process, so asking for another arch after the first call is an
@@ -29,7 +30,7 @@ def init(arch: str = "cpu", *, cpu_threads: int | None = None) -> str:
         raise RuntimeError(f"Taichi is already initialised for {_state['arch']!r} in this process; cannot switch to {arch!r}")
     kwargs = dict(arch=ti.cpu if arch == "cpu" else ti.cuda, default_fp=ti.f64, default_ip=ti.i32,
                   fast_math=False,  # keeps NaN checks and IEEE results (bit-identical batches)
-                  offline_cache=True)  # log level from TI_LOG_LEVEL (set to warn in __init__)
+                  offline_cache=offline_cache)  # log level from TI_LOG_LEVEL (set to warn in __init__)
     if cpu_threads:
         kwargs["cpu_max_num_threads"] = cpu_threads
     with contextlib.redirect_stdout(io.StringIO()):  # ti.init prints "[Taichi] Starting on arch=..."
@@ -39,11 +40,17 @@ def init(arch: str = "cpu", *, cpu_threads: int | None = None) -> str:
         ti.reset()
         raise RuntimeError(f"arch = {arch!r} was asked for but Taichi could not start it (no GPU or driver?)")
     _state["arch"] = arch
+    _state["threads"] = cpu_threads or os.cpu_count() or 1
     return arch
 
 
 def current_arch() -> str | None:
     return _state["arch"]
+
+
+def cpu_threads() -> int:
+    """Threads Taichi's CPU backend runs the batch on."""
+    return _state.get("threads") or os.cpu_count() or 1
 
 
 def get_kernel():
