@@ -9,8 +9,9 @@ Node 0 is the rocket for kind "miclic"; for kind "pinned_chain" there is no rock
 
 from __future__ import annotations
 
+import bisect
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -59,6 +60,36 @@ class LoadParams:
     cmq: float = 0.0
     thrust: miclic.ThrustCurve | None = None
     c_eff: float = 1.0
+    _table: tuple = field(default=(), repr=False)
+
+    def __post_init__(self):
+        if self.thrust is not None:
+            times, forces = list(self.thrust.times_s), list(self.thrust.thrust_N)
+            cum = [0.0]
+            for k in range(len(times) - 1):
+                cum.append(cum[-1] + 0.5 * (forces[k] + forces[k + 1]) * (times[k + 1] - times[k]))
+            self._table = (times, forces, cum, self.thrust.total_impulse_Ns)
+
+    def thrust_at(self, t: float) -> float:
+        """F(t), N: same as ThrustCurve.thrust_at (right-continuous, zero outside), without numpy."""
+        times, forces, _, _ = self._table
+        if t < times[0] or t > times[-1]:
+            return 0.0
+        k = bisect.bisect_right(times, t) - 1
+        if k >= len(times) - 1:
+            return forces[-1]
+        return forces[k] + (forces[k + 1] - forces[k]) * (t - times[k]) / (times[k + 1] - times[k])
+
+    def impulse_at(self, t: float) -> float:
+        """Impulse up to t, N s: same as ThrustCurve.impulse_at."""
+        times, forces, cum, total = self._table
+        if t <= times[0]:
+            return 0.0
+        if t >= times[-1]:
+            return total
+        k = bisect.bisect_right(times, t) - 1
+        f_t = forces[k] + (forces[k + 1] - forces[k]) * (t - times[k]) / (times[k + 1] - times[k])
+        return cum[k] + 0.5 * (forces[k] + f_t) * (t - times[k])
 
     @property
     def n_total(self) -> int:
@@ -80,16 +111,17 @@ class LoadParams:
             p.cd0, p.cd2, p.cla, p.cma, p.cmq = a.cd0, a.cd2, a.cla, a.cma, a.cmq
             p.thrust = sc.thrust
             p.c_eff = sc.effective_exhaust_velocity
+            p.__post_init__()
         return p
 
     # -- rocket mass properties (MODEL.md section 2) -------------------------------------------
     def burned_fraction(self, t: float) -> float:
         """s = m_burned / m_prop = impulse_at(t) / total impulse, 1."""
-        return self.thrust.impulse_at(t) / self.thrust.total_impulse_Ns
+        return self.impulse_at(t) / self._table[3]
 
     def rocket_mass(self, t: float) -> float:
         """m(t) = m0 - impulse_at(t) / c_eff, kg."""
-        return self.m0 - self.thrust.impulse_at(t) / self.c_eff
+        return self.m0 - self.impulse_at(t) / self.c_eff
 
     def rocket_inertia(self, t: float) -> float:
         """J(t) = J0 + s (J_b - J0), kg m^2."""

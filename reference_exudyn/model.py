@@ -74,7 +74,7 @@ class ExudynModel:
         def mass_uf(mbs, t, item, q, q_t):
             dm = p.rocket_mass(t) - self.m_base
             dJ = p.rocket_inertia(t) - self.J_base
-            return np.diag([dm, dm, dJ])
+            return [[dm, 0.0, 0.0], [0.0, dm, 0.0], [0.0, 0.0, dJ]]
 
         mbs.AddObject(ObjectGenericODE2(nodeNumbers=[self.rocket_node], massMatrix=np.zeros((3, 3)),
                                         massMatrixUserFunction=mass_uf))
@@ -136,10 +136,10 @@ class ExudynModel:
 
     def thrust(self, t: float) -> float:
         """F(t), N, with the left limit at the end of a chunk (the equations hold at the step end)."""
-        th = self.p.thrust
+        p = self.p
         if t <= self.chunk_start + 1e-12:
-            return th.thrust_at(t)
-        return th.thrust_at(t - 1e-10)
+            return p.thrust_at(t)
+        return p.thrust_at(t - 1e-10)
 
     # -- state access --------------------------------------------------------------------------
     def coords(self, config=exu.ConfigurationType.Current):

@@ -44,9 +44,10 @@ def simulation_settings(s: ExudynSettings, rho: float) -> exu.SimulationSettings
     ti.newton.useModifiedNewton = s.modified_newton
     ti.newton.maxIterations = s.max_newton_iterations
     ti.adaptiveStep = True
-    ss.linearSolverType = exu.LinearSolverType.EigenSparse
-    ss.displayComputationTime = False
-    ss.displayStatistics = False
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.show.computationTime = False
+    ss.show.statistics = False
+    ss.show.globalTimers = False
     ss.solution.file.write = False
     ss.solution.sensors.active = False
     return ss
