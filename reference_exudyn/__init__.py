@@ -20,13 +20,15 @@ from .settings import ExudynSettings
 
 @dataclass
 class ExudynResult:
-    """summary: dict (miclic.SUMMARY_KEYS); history: DataFrame; wall_time_s: s; n_steps: steps."""
+    """summary: dict (miclic.SUMMARY_KEYS); history: DataFrame; wall_time_s: s; n_steps: accepted steps
+    (a step split by a deployment event counts twice); dt: step, s; stats: solver counters."""
 
     summary: dict
     history: pd.DataFrame
     wall_time_s: float
     n_steps: int
     dt: float
+    stats: dict
 
 
 def simulate(scenario: miclic.Scenario, history: bool = True, settings: ExudynSettings | None = None,
@@ -38,7 +40,7 @@ def simulate(scenario: miclic.Scenario, history: bool = True, settings: ExudynSe
     if dt is not None:
         settings = ExudynSettings(**{**settings.__dict__, "dt": dt})
     summary, hist, wall, steps, drv = simulate_scenario(scenario, settings, history)
-    return ExudynResult(summary, hist, wall, steps, drv.dt)
+    return ExudynResult(summary, hist, wall, steps, drv.dt, {**drv.stats, "solves": drv.n_solves})
 
 
 __all__ = ["ExudynResult", "ExudynSettings", "simulate"]

@@ -47,6 +47,7 @@ class Driver:
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.n_steps = 0
         self.n_solves = 0
+        self.stats = {"newton_iterations": 0, "jacobians": 0, "retries": 0, "deployments": 0}
 
     # -- set-up --------------------------------------------------------------------------------
     def build(self):
@@ -80,9 +81,11 @@ class Driver:
             except Exception as exc:  # Exudyn raises on linear-solver failures
                 ok, err = False, exc
             self.n_solves += 1
+            self.stats["newton_iterations"] += self.solver.it.newtonStepsCount
+            self.stats["jacobians"] += self.solver.it.newtonJacobiCount
             if ok:
-                self.n_steps += nsteps
                 return
+            self.stats["retries"] += 1
             log.warning("generalized-alpha failed from t = %.6f s at rho = %.2f (%s); retrying", t0, rho, err)
             mbs.systemData.SetSystemState(start_state, exu.ConfigurationType.Initial)
             self.event = None
@@ -111,6 +114,8 @@ class Driver:
             self.rec.record(t, X, V, A, replace=True)
             return True
         if fresh:
+            if self.prev is not None:
+                self.n_steps += 1
             self.rec.record(t, X, V, A)
             self.prev = (t, mbs.systemData.GetSystemState(exu.ConfigurationType.Current))
             if self.rec.impact is not None:
@@ -190,6 +195,7 @@ class Driver:
         ae[:len(state[4])] = state[4]
         sd.SetAECoordinates(ae.tolist(), configuration=exu.ConfigurationType.Initial)
         rec.on_deploy(t_e, v[1] if m.has_rocket else math.nan)
+        self.stats["deployments"] += 1
         return t_e
 
     # -- main loop -----------------------------------------------------------------------------
