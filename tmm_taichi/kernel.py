@@ -78,10 +78,11 @@ def func_next_breakpoint(thr: ti.template(), b, npts, t, tol):
 
 
 @ti.func
-def func_seg_state(b, i, n, c, s, px, py, vx, vy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
+def func_seg_state(b, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
     """From segment i's stage angle (as c = cos, s = sin) and rate and its input point (position m,
     velocity m/s): store cos/sin, the output point, the centroid load (gravity + aero) and the point
-    load at the output (ground; pull-out or arrest at the tail). Returns the output point [x, y, vx, vy]."""
+    load at the output (ground; pull-out or arrest at the tail). Returns the output point [x, y, vx, vy].
+    The output point is stored only if keep_points (step-start states, read by the diagnostics)."""
     l = info_f[b, LSEG]
     om = scr[b, i, OM]
     ox = px + l * c
@@ -118,10 +119,11 @@ def func_seg_state(b, i, n, c, s, px, py, vx, vy, info_f: ti.template(), info_i:
             gy += -info_f[b, KA] * oy - info_f[b, CA] * ovy
     scr[b, i, CS] = c
     scr[b, i, SN] = s
-    scr[b, i, PX] = ox
-    scr[b, i, PY] = oy
-    scr[b, i, VX] = ovx
-    scr[b, i, VY] = ovy
+    if keep_points:
+        scr[b, i, PX] = ox
+        scr[b, i, PY] = oy
+        scr[b, i, VX] = ovx
+        scr[b, i, VY] = ovy
     scr[b, i, GX] = gx
     scr[b, i, GY] = gy
     return ti.Vector([ox, oy, ovx, ovy])
@@ -148,7 +150,7 @@ def func_pass_loads(b, n, info_f: ti.template(), info_i: ti.template(), seg: ti.
     p = func_base_point(b, info_f, info_i, roc)
     for i in range(n):
         phi = scr[b, i, PHI]
-        p = func_seg_state(b, i, n, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], info_f, info_i, seg, scr)
+        p = func_seg_state(b, i, n, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], True, info_f, info_i, seg, scr)
     return p
 
 
@@ -301,6 +303,14 @@ def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i
     w = 1.0
     if s == 1 or s == 2:
         w = 2.0
+    # next state = y0 + ck * k_s + ca * sum(w k): the next stage's (ca = 0) or the step's end (ck = 0)
+    ck = 0.5 * h
+    ca = 0.0
+    if s == 2:
+        ck = h
+    elif s == 3:
+        ck = 0.0
+        ca = h / 6.0
     aix = ab[0]
     aiy = ab[1]
     p = func_base_point(b, info_f, info_i, roc)
@@ -324,16 +334,25 @@ def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i
             scr[b, i, AP] += w * om
             scr[b, i, AO] += w * alpha
         phi0 = scr[b, i, PHI0]
-        phin = func_rk4_next(phi0, om, scr[b, i, AP], s, h)
+        phin = phi0 + ck * om + ca * scr[b, i, AP]
         scr[b, i, PHI] = phin
-        scr[b, i, OM] = func_rk4_next(scr[b, i, OM0], alpha, scr[b, i, AO], s, h)
+        scr[b, i, OM] = scr[b, i, OM0] + ck * alpha + ca * scr[b, i, AO]
         # Inside the step the angle moves little from phi0, whose cos/sin are known: rotate
         # instead of calling cos/sin (a third of the cost). The step's end state gets exact
         # cos/sin, so rounding never accumulates across steps.
         d = phin - phi0
         cn = 0.0
         snn = 0.0
-        if s < 3 and ti.abs(d) <= 0.2:
+        ad = ti.abs(d)
+        if s < 3 and ad <= 0.01:
+            d2 = d * d  # series to d^5 / d^6: rounding-exact for |d| <= 0.01
+            c0 = scr[b, i, C0]
+            s0 = scr[b, i, S0]
+            sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0))
+            cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0))
+            cn = c0 * cd - s0 * sd
+            snn = s0 * cd + c0 * sd
+        elif s < 3 and ad <= 0.2:
             r = func_sincos_small(d)
             c0 = scr[b, i, C0]
             s0 = scr[b, i, S0]
@@ -342,7 +361,7 @@ def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i
         else:
             cn = ti.cos(phin)
             snn = ti.sin(phin)
-        q = func_seg_state(b, i, n, cn, snn, p[0], p[1], p[2], p[3], info_f, info_i, seg, scr)
+        q = func_seg_state(b, i, n, cn, snn, p[0], p[1], p[2], p[3], s == 3, info_f, info_i, seg, scr)
         if want_energy:
             m = seg[b, i, SEG_MASS]
             vcx = 0.5 * (p[2] + q[2])
