@@ -309,12 +309,72 @@ def _timing_scenario(n: int, t_max: float) -> miclic.Scenario:
     return miclic.apply_overrides(sc, {"integration.t_max": t_max, "outputs.history_every": 1000})
 
 
+class blas_threads:
+    """Best-effort: run numpy's OpenBLAS with n threads inside the block (ctypes; no-op if not found).
+
+    The dense Kane solve otherwise uses every core and, on a shared machine, slows down by an order
+    of magnitude when they are busy; one thread makes its timing comparable with the others'.
+    """
+
+    def __init__(self, n: int):
+        self.n, self.old, self.lib = n, None, None
+        try:
+            import ctypes
+            paths = sorted({ln.split()[-1] for ln in open("/proc/self/maps") if "openblas" in ln.lower() and ".so" in ln})
+            for p in paths:
+                lib = ctypes.CDLL(p)
+                for prefix in ("scipy_openblas_", "openblas_"):
+                    for suffix in ("64_", ""):
+                        if hasattr(lib, f"{prefix}set_num_threads{suffix}"):
+                            self.lib = (getattr(lib, f"{prefix}set_num_threads{suffix}"),
+                                        getattr(lib, f"{prefix}get_num_threads{suffix}"))
+                            return
+        except OSError:
+            pass
+
+    def __enter__(self):
+        if self.lib is not None:
+            self.old = self.lib[1]()
+            self.lib[0](self.n)
+        else:
+            log.info("OpenBLAS not found: timing with numpy's default threads")
+        return self
+
+    def __exit__(self, *exc):
+        if self.lib is not None and self.old is not None:
+            self.lib[0](self.old)
+
+
+def _time_once(solver: str, sc: miclic.Scenario, batch: int, arch: str | None) -> tuple[float, int]:
+    """(wall time s, simulations) of one timed run."""
+    if solver == "tmm":
+        import tmm_taichi
+        t0 = time.perf_counter()
+        tmm_taichi.simulate(sc, history=False, arch=arch)
+        return time.perf_counter() - t0, 1
+    if solver == "tmm_batch":
+        import tmm_taichi
+        t0 = time.perf_counter()
+        tmm_taichi.simulate_batch([sc] * batch, history=False, arch=arch)
+        return time.perf_counter() - t0, batch
+    if solver == "kane":
+        import reference_kane
+        with blas_threads(1):
+            return reference_kane.simulate(sc, history=False).wall_time_s, 1
+    if solver == "exudyn":
+        import reference_exudyn
+        return reference_exudyn.simulate(sc, history=False, dt=sc.integration.dt).wall_time_s, 1
+    raise ValueError(f"unknown solver {solver!r}")
+
+
 def timing(ns=TIMING_NS, t_max: float = 0.2, batch: int = 64, solvers=("tmm", "tmm_batch", "kane", "exudyn"),
-           arch: str | None = None, progress=None) -> pd.DataFrame:
+           arch: str | None = None, repeats: int = 3, progress=None) -> pd.DataFrame:
     """Wall time per step (s) against N on the validation chain, all solvers at dt = 1e-3 s.
 
-    tmm: one simulation (after a warm-up run, so the kernel compile is excluded); tmm_batch: a
-    batch of `batch` identical chains, time per simulation; kane, exudyn: one simulation.
+    tmm: one simulation; tmm_batch: a batch of `batch` identical chains, time per simulation;
+    kane (numpy's OpenBLAS on one thread), exudyn: one simulation. TMM gets a warm-up run first
+    (its kernel compile is excluded).
+    Each point is the fastest of `repeats` runs (the least disturbed by other load).
     Rows: solver, n_segments, steps, wall_s, s_per_step.
     """
     rows = []
@@ -322,26 +382,10 @@ def timing(ns=TIMING_NS, t_max: float = 0.2, batch: int = 64, solvers=("tmm", "t
         sc = _timing_scenario(n, t_max)
         steps = int(round(t_max / sc.integration.dt))
         for solver in solvers:
-            if solver == "tmm":
-                import tmm_taichi
-                tmm_taichi.simulate(sc, history=False, arch=arch)
-                t0 = time.perf_counter()
-                tmm_taichi.simulate(sc, history=False, arch=arch)
-                wall, per = time.perf_counter() - t0, 1
-            elif solver == "tmm_batch":
-                import tmm_taichi
-                tmm_taichi.simulate_batch([sc] * batch, history=False, arch=arch)
-                t0 = time.perf_counter()
-                tmm_taichi.simulate_batch([sc] * batch, history=False, arch=arch)
-                wall, per = time.perf_counter() - t0, batch
-            elif solver == "kane":
-                import reference_kane
-                wall, per = reference_kane.simulate(sc, history=False).wall_time_s, 1
-            elif solver == "exudyn":
-                import reference_exudyn
-                wall, per = reference_exudyn.simulate(sc, history=False, dt=sc.integration.dt).wall_time_s, 1
-            else:
-                raise ValueError(f"unknown solver {solver!r}")
+            if solver.startswith("tmm"):
+                _time_once(solver, sc, batch, arch)  # compile / warm-up
+            best = min((_time_once(solver, sc, batch, arch) for _ in range(max(1, repeats))), key=lambda x: x[0])
+            wall, per = best
             rows.append(dict(solver=solver, n_segments=n, steps=steps, wall_s=wall, s_per_step=wall / per / steps))
             log.info("timing %s N=%d: %.3g s/step", solver, n, wall / per / steps)
             if progress is not None:
@@ -377,7 +421,7 @@ def plot_timing(df: pd.DataFrame, *, ax=None, path=None, n_min: int = 25):
         ax.loglog(g.n_segments, g.s_per_step, "o-", label=label)
     ax.set_xlabel("number of segments N")
     ax.set_ylabel("wall time per step (s)")
-    ax.set_title(f"Validation chain: cost per RK4/implicit step (slopes fitted for N >= {n_min})")
+    ax.set_title(f"Validation chain: cost per step (slopes fitted for N >= {n_min})", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()
@@ -387,23 +431,23 @@ def plot_timing(df: pd.DataFrame, *, ax=None, path=None, n_min: int = 25):
     return fig
 
 
-def plot_phi(histories: dict[str, pd.DataFrame], ks=(1, 50), *, ax=None, path=None):
-    """phi_k(t) of every solver (paper Fig. 4). histories: solver -> DataFrame. Returns the Figure."""
+def plot_phi(histories: dict[str, pd.DataFrame], ks=(1, 50), *, path=None):
+    """phi_k(t) of every solver, one panel per k (paper Fig. 4). histories: solver -> DataFrame."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig = ax.figure if ax is not None else plt.figure(figsize=(6.4, 4.4))
-    ax = ax or fig.add_subplot(111)
-    styles = {"tmm": "-", "kane": "--", "exudyn": ":"}
-    for solver, h in histories.items():
-        for k in ks:
-            ax.plot(h["t"], h[f"phi_{k}"], styles.get(solver, "-"), label=f"phi_{k}, {solver}")
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel("absolute angle (rad)")
-    ax.set_title("Validation chain N = 100: segments 1 and 50")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    fig, axes = plt.subplots(len(ks), 1, figsize=(6.4, 2.6 * len(ks)), sharex=True, squeeze=False)
+    styles = {"tmm": ("-", 2.5), "kane": ("--", 1.5), "exudyn": (":", 1.5)}
+    for ax, k in zip(axes[:, 0], ks):
+        for solver, h in histories.items():
+            ls, lw = styles.get(solver, ("-", 1.0))
+            ax.plot(h["t"], h[f"phi_{k}"], ls, lw=lw, label=solver)
+        ax.set_ylabel(f"phi_{k} (rad)")
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    axes[-1, 0].set_xlabel("t (s)")
+    axes[0, 0].set_title("Validation chain N = 100: absolute angles of segments " + " and ".join(map(str, ks)), fontsize=10)
     fig.tight_layout()
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -440,8 +484,8 @@ def crosscheck_markdown(table: pd.DataFrame, runs: list[CaseRuns] | None = None,
     if timing_df is not None:
         slopes = fitted_slopes(timing_df)
         lines += ["## Cost per step against N (paper Fig. 3)", "",
-                  "Validation chain, dt = 1e-3 s for every solver, wall time per step; TMM without its kernel "
-                  "compile. Fitted log-log slopes (N >= 25): "
+                  "Validation chain, dt = 1e-3 s for every solver, wall time per step (fastest of 3 runs of "
+                  "200 steps); TMM without its kernel compile, on the CPU; Kane with OpenBLAS on one thread. Fitted log-log slopes (N >= 25): "
                   + ", ".join(f"{s} {v:.2f}" for s, v in slopes.items()) + ".", ""]
         piv = timing_df.pivot(index="n_segments", columns="solver", values="s_per_step")
         lines += ["| N | " + " | ".join(f"{c} (s/step)" for c in piv.columns) + " |",
