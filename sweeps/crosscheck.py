@@ -480,7 +480,13 @@ def crosscheck_markdown(table: pd.DataFrame, runs: list[CaseRuns] | None = None,
                     lines.append(f"| {cr.case.name} | {cr.case.description} | {cr.runs['tmm'].dt:g} | {ref} | "
                                  f"{r.dt:g} | {r.wall_time_s:.1f} |")
         lines.append("")
-    lines += ["## Table", "", to_markdown(table), ""]
+    lines += ["## Headline", "", headline(table), "", "## Largest difference per quantity", "",
+              "| reference | quantity | cases | max abs diff | max rel diff | all pass |", "|---|---|---|---|---|---|"]
+    for (ref, q), g in table.groupby(["reference", "quantity_key"] if "quantity_key" in table else
+                                     ["reference", table.quantity.str.split(" ").str[0]], sort=False):
+        lines.append(f"| {ref} | {q} | {g.case.nunique()} | {_fmt(g.abs_diff.max())} | {_fmt(g.rel_diff.max())} | "
+                     f"{'yes' if g.passed.all() else '**no**'} |")
+    lines += ["", "## Table", "", to_markdown(table), ""]
     if timing_df is not None:
         slopes = fitted_slopes(timing_df)
         lines += ["## Cost per step against N (paper Fig. 3)", "",
@@ -496,6 +502,29 @@ def crosscheck_markdown(table: pd.DataFrame, runs: list[CaseRuns] | None = None,
     for title, rel in (figures or {}).items():
         lines += [f"![{title}]({rel})", ""]
     return "\n".join(lines)
+
+
+def headline(table: pd.DataFrame) -> str:
+    """One sentence for the README: how closely TMM matches the references, and whether all rows pass."""
+    parts = []
+    q = table.quantity.str.split(" ").str[0]
+    chain = table[table.case.str.startswith("chain") & q.str.startswith("phi")]
+    refs = [f"{name} to {chain[chain.reference == ref].abs_diff.max():.1e} rad"
+            for ref, name in (("kane", "Kane"), ("exudyn", "Exudyn")) if (chain.reference == ref).any()]
+    if refs:
+        parts.append("on the validation chain TMM matches " + " and ".join(refs))
+    paper = table[table.case.str.startswith("paper") & q.isin(list(PAPER_TOLERANCES))]
+    if len(paper):
+        pq = paper.quantity.str.split(" ").str[0]
+        worst = {k: paper[pq == k].rel_diff.max() for k in ("range_m", "flight_time_s", "peak_tension_N")}
+        nseg = paper[pq == "segments_at_burnout"].abs_diff.max()
+        parts.append(f"on {paper.case.nunique()} paper_2019 case(s) TMM matches Exudyn to "
+                     f"{worst['range_m']:.1e} in range, {worst['flight_time_s']:.1e} in flight time, "
+                     f"{worst['peak_tension_N']:.1e} in peak tension (relative) and {nseg:.0f} in segments at burnout")
+    n_fail = int((~table.passed).sum())
+    verdict = "all rows pass" if n_fail == 0 else f"{n_fail} row(s) FAIL"
+    text = "; ".join(parts) + f" ({verdict})."
+    return text[0].upper() + text[1:] if parts else verdict
 
 
 # -- sweeps: `miclic sweep --crosscheck K` ---------------------------------------------------------

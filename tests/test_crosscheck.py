@@ -42,6 +42,8 @@ def test_table_rows_pass_and_fail_per_quantity():
     assert row.abs_diff == pytest.approx(0.6) and row.rel_diff == pytest.approx(0.006)
     assert row.reference_time_s == 10.0 and row.tolerance == "rel 0.005"
     assert "**FAIL**" in cc.to_markdown(bad)
+    assert "2 row(s) FAIL" in cc.headline(bad) and "all rows pass" in cc.headline(ok)
+    assert "## Largest difference per quantity" in cc.crosscheck_markdown(bad)
 
 
 def test_history_difference_uses_common_sample_times():
