@@ -96,3 +96,62 @@ def test_full_paper_case_1():
     assert s["status"] == "ok" and s["segments_deployed"] == 150
     assert 95 <= s["segments_at_burnout"] <= 105
     assert 2.5 < s["full_deployment_time_s"] < 3.6
+
+
+# -- the load functions (reference_exudyn/loads.py) -----------------------------------------------
+def paper_params():
+    from reference_exudyn.loads import LoadParams
+    return LoadParams.from_scenario(miclic.load_scenario("paper_2019"))
+
+
+def test_segment_cross_flow_and_skin_friction():
+    from reference_exudyn.loads import segment_loads
+    p = paper_params()
+    X = np.array([[0.0, 5.0, 0.0], [0.0, 5.0, 0.0]])
+    V = np.array([[0.0, 10.0, 0.0], [10.0, 0.0, 0.0]])  # normal / tangential flow on a rod along +x
+    f = segment_loads(p, X, V, 2)
+    w = p.seg_mass[0] * p.g
+    assert f[0, 1] == pytest.approx(-w - 0.5 * p.rho * p.cn * 0.06 * 1.0 * 100.0)
+    assert f[0, 0] == pytest.approx(0.0) and f[0, 2] == pytest.approx(0.0)
+    assert f[1, 0] == pytest.approx(-0.5 * p.rho * p.ct * math.pi * 0.06 * 1.0 * 100.0)
+    assert f[1, 1] == pytest.approx(-w)
+
+
+def test_ground_force_acts_at_the_output_point():
+    from reference_exudyn.loads import segment_loads
+    p = paper_params()
+    X = np.array([[0.0, 0.0, -0.2]])  # output point at y = 0.5 sin(-0.2) < 0
+    V = np.zeros((1, 3))
+    f = segment_loads(p, X, V, 1)
+    yo = 0.5 * math.sin(-0.2)
+    N = -p.kg * yo
+    assert f[0, 1] == pytest.approx(N - p.seg_mass[0] * p.g)
+    assert f[0, 0] == pytest.approx(0.0)  # no sliding velocity, no friction
+    assert f[0, 2] == pytest.approx(0.5 * math.cos(-0.2) * N)
+
+
+def test_load_jacobian_is_block_diagonal():
+    """Each node's load depends only on its own coordinates (what the block Jacobian assumes)."""
+    from reference_exudyn.loads import block_jacobian, node_loads
+    p = paper_params()
+    rng = np.random.default_rng(1)
+    k = 6  # rocket + 5 segments, some of them below the ground
+    X = np.column_stack([rng.uniform(0, 5, k), rng.uniform(-0.3, 2, k), rng.uniform(-3, 3, k)])
+    V = rng.normal(0, 20, (k, 3))
+    fun = lambda X_, V_: node_loads(p, 0.5, X_, V_, 5, 1e4)  # noqa: E731
+    dX, dV = block_jacobian(fun, X, V)
+    f0 = fun(X, V).ravel()
+    for which, blocks in ((0, dX), (1, dV)):
+        full = np.zeros((3 * k, 3 * k))
+        for j in range(3 * k):
+            Xp, Vp = X.copy(), V.copy()
+            h = 1e-6 * max(1.0, abs((X if which == 0 else V).flat[j]))
+            (Xp if which == 0 else Vp).flat[j] += h
+            full[:, j] = (fun(Xp, Vp).ravel() - f0) / h
+        for a in range(k):
+            for b in range(k):
+                blk = full[3 * a:3 * a + 3, 3 * b:3 * b + 3]
+                if a == b:
+                    assert np.allclose(blk, blocks[a], rtol=1e-3, atol=1e-2 * (1 + np.abs(blocks[a]).max()))
+                else:
+                    assert np.all(blk == 0.0)
