@@ -30,8 +30,8 @@ A sweep file (see docs/SWEEPS.md and miclic/scenarios/sweep_default.toml):
     arch = "cpu"
 
     [envelope]
-    max_peak_tension_N = 25000.0
-    max_abs_aoa_deg = 20.0
+    max_peak_tension_N = 15000.0
+    max_abs_aoa_deg = 10.0
 
 Everything is checked here, before any simulation runs: unknown keys, empty axes, wrong types,
 and every axis value against the base scenario (through `miclic.loader.set_value`). Errors are
@@ -82,8 +82,8 @@ class EnvelopeSpec:
     y: str = "line.sections[0].linear_mass"
     by: str = "thrust"
     objective: str = "range_m"
-    max_peak_tension_N: float = 40_000.0
-    max_abs_aoa_deg: float = 30.0
+    max_peak_tension_N: float = 15_000.0  # the paper's worst case (case 2's jump to 15 kN, "may cause wire fracture")
+    max_abs_aoa_deg: float = 10.0  # a placeholder limit for a stable (untumbling) powered flight
     quantities: tuple[str, ...] = ("range_m", "flight_time_s", "peak_tension_N")
 
     def __post_init__(self):

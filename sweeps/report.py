@@ -36,14 +36,16 @@ def envelope_spec_from_metadata(meta: dict[str, Any], **overrides) -> EnvelopeSp
 
 
 def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec: EnvelopeSpec | None = None,
-                   **overrides) -> dict[str, Path]:
-    """Write the envelope tables and figures of a results table (or a stored results.parquet)."""
+                   units: dict[str, str] | None = None, **overrides) -> dict[str, Path]:
+    """Write the envelope tables and figures of a results table (or a stored results.parquet).
+
+    units: column -> unit for the table headers (a stored table carries its own)."""
     meta: dict[str, Any] = {}
     if isinstance(results, pd.DataFrame):
         df = results
     else:
         df, meta = read_results(Path(results))
-    units = meta.get("units") or {}
+    units = {**(meta.get("units") or {}), **(units or {})}
     if spec is None:
         spec = envelope_spec_from_metadata(meta, **overrides)
     elif overrides:

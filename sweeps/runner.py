@@ -39,10 +39,16 @@ INT_COLUMNS = ("segments_at_burnout", "segments_deployed")
 
 
 def tmm_solver(scenarios: Sequence[Scenario], arch: str = "cpu") -> pd.DataFrame:
-    """The Riccati-TMM solver: one `tmm_taichi.simulate_batch` call (Taichi initialised once)."""
+    """The Riccati-TMM solver: one `tmm_taichi.simulate_batch` call (Taichi initialised once).
+
+    The summary's `attrs` carry the kernel's own wall time and work (segment-stages), so the
+    sweep can report its overhead against the raw kernel."""
     import tmm_taichi
     tmm_taichi.init(arch=arch)
-    return tmm_taichi.simulate_batch(list(scenarios), history=False, arch=arch).summary
+    res = tmm_taichi.simulate_batch(list(scenarios), history=False, arch=arch)
+    summary = res.summary
+    summary.attrs.update(kernel_s=float(res.wall_s), segment_stages=float(res.segment_stages))
+    return summary
 
 
 @dataclasses.dataclass(frozen=True)
@@ -52,6 +58,7 @@ class BatchTask:
     defn: SweepDefinition
     batch: Batch
     rows: pd.DataFrame
+    base: Scenario | None = None  # the base with [set] applied: workers elsewhere need no files
     arch: str = "cpu"
     solver: Solver | None = None
     solver_thread: bool = False  # on a Dask worker: call the solver on the process's Taichi thread
@@ -61,9 +68,11 @@ class BatchTask:
 class BatchResult:
     index: int
     table: pd.DataFrame
-    build_s: float
-    solve_s: float
+    build_s: float  # building the batch's scenarios
+    solve_s: float  # the solver call (packing, kernel, unpacking)
     host: str = ""
+    kernel_s: float = math.nan  # the kernel launch alone, as the solver reports it
+    segment_stages: float = math.nan  # work done: segment evaluations in all RK4 stages
 
 
 def run_batch(task: BatchTask) -> BatchResult:
@@ -71,7 +80,7 @@ def run_batch(task: BatchTask) -> BatchResult:
     import socket
     solver = task.solver or tmm_solver
     t0 = time.perf_counter()
-    scenarios = build_scenarios(task.defn, task.rows)
+    scenarios = build_scenarios(task.defn, task.rows, task.base)
     t1 = time.perf_counter()
     with _SOLVER_LOCK:
         if task.solver_thread:
@@ -80,8 +89,10 @@ def run_batch(task: BatchTask) -> BatchResult:
         else:
             summary, errors = _solve_guarded(solver, scenarios, task.arch)
     t2 = time.perf_counter()
+    stats = dict(summary.attrs)
     table = assemble_rows(task.defn, task.rows, summary, errors)
-    return BatchResult(task.batch.index, table, t1 - t0, t2 - t1, socket.gethostname())
+    return BatchResult(task.batch.index, table, t1 - t0, t2 - t1, socket.gethostname(),
+                       stats.get("kernel_s", math.nan), stats.get("segment_stages", math.nan))
 
 
 def _solve_guarded(solver: Solver, scenarios: list[Scenario], arch: str) -> tuple[pd.DataFrame, list[str]]:
@@ -89,7 +100,10 @@ def _solve_guarded(solver: Solver, scenarios: list[Scenario], arch: str) -> tupl
     try:
         summary = solver(scenarios, arch)
         _check_summary(summary, len(scenarios))
-        return summary.reset_index(drop=True), [""] * len(scenarios)
+        attrs = dict(summary.attrs)
+        summary = summary.reset_index(drop=True)
+        summary.attrs.update(attrs)
+        return summary, [""] * len(scenarios)
     except Exception as exc:  # noqa: BLE001 - recorded as rows below
         if len(scenarios) == 1:
             row = {k: np.nan for k in SUMMARY_KEYS}
@@ -153,6 +167,8 @@ class SweepRun:
     build_s: float
     backend: str
     runs_now: int = 0
+    kernel_s: float = math.nan  # sum of the kernel launches' own wall times
+    segment_stages: float = math.nan  # sum of their work
 
     @property
     def runs_per_s(self) -> float:
@@ -199,7 +215,8 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
                             "pass --resume to continue that sweep or --overwrite to start again")
     if resume and manifest is not None and manifest.get("fingerprint") != defn.fingerprint:
         raise ScenarioError(f"--resume in '{out_dir}' is invalid: the results there come from a different sweep "
-                            f"(fingerprint {manifest.get('fingerprint')}, this one {defn.fingerprint}); "
+                            f"(fingerprint {manifest.get('fingerprint')}, this one {defn.fingerprint}: the sweep file, "
+                            "its base scenario, the --set values and the batch size must be the same); "
                             "use another --out or --overwrite")
     if overwrite and not resume:
         storage.clear(out_dir)
@@ -213,7 +230,7 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
     if progress is not None and runs_done_before:
         progress.update(runs_done_before)
 
-    solve_s = build_s = 0.0
+    solve_s = build_s = kernel_s = stages = 0.0
     runs_now = 0
     owned = isinstance(backend, str)
     if not owned:
@@ -224,7 +241,8 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
     else:
         backend_obj = None
     on_thread = bool(getattr(backend_obj, "solver_thread", False))
-    tasks = (BatchTask(defn, b, table.iloc[b.start:b.stop], defn.arch, solver, on_thread) for b in todo)
+    base = defn.base_scenario()
+    tasks = (BatchTask(defn, b, table.iloc[b.start:b.stop], base, defn.arch, solver, on_thread) for b in todo)
     backend_name = getattr(backend_obj, "name", backend) if backend_obj is not None else str(backend)
     try:
         if backend_obj is not None:
@@ -236,6 +254,8 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
                 path = storage.write_part(out_dir, defn, result.index, result.table)
                 solve_s += result.solve_s
                 build_s += result.build_s
+                kernel_s += result.kernel_s
+                stages += result.segment_stages
                 runs_now += len(result.table)
                 log.info("batch %d/%d: %d runs, solver %.2f s (%.0f runs/s), build %.2f s, on %s", result.index + 1,
                          len(plan), len(result.table), result.solve_s, len(result.table) / max(result.solve_s, 1e-9),
@@ -252,7 +272,7 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
     wall = time.perf_counter() - t_start
     run = SweepRun(out_dir=out_dir, table=gathered, n_runs=len(table), n_batches=len(plan), batches_run=len(todo),
                    batches_skipped=len(done), wall_s=wall, solve_s=solve_s, build_s=build_s, backend=backend_name,
-                   runs_now=runs_now)
+                   runs_now=runs_now, kernel_s=kernel_s, segment_stages=stages)
     log.info("sweep %s: %d runs (%d now) in %.1f s, statuses %s", defn.name, len(table), runs_now, wall,
              run.status_counts())
     return run

@@ -38,6 +38,8 @@ RESULTS = "results.parquet"
 RESULTS_CSV = "results.csv"
 UNITS_CSV = "units.csv"
 _PART_RE = re.compile(r"^part-(\d{5,})\.parquet$")
+_UMASK = os.umask(0o022)
+os.umask(_UMASK)
 EXTRA_COLUMNS = {"sim_id": ("1", "simulation id: its position in the design (0-based)"),
                  "error": ("", "why the run did not finish normally (empty when status is 'ok' or 't_max')")}
 
@@ -85,6 +87,7 @@ def write_table(df: pd.DataFrame, path: Path, meta: dict[bytes, bytes]) -> Path:
     os.close(fd)
     try:
         pq.write_table(table, tmp)
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; a result file is as readable as any other
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

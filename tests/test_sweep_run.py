@@ -131,25 +131,46 @@ def _cli(*args, **kwargs):
                           **kwargs)
 
 
+def _start_cli_sweep(sweep_file, out, *extra):
+    return subprocess.Popen([sys.executable, "-m", "miclic.cli", "sweep", str(sweep_file), "--out", str(out),
+                             "--batch-size", "1", "--no-progress", "--no-envelope", *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_for_parts(proc, out, n):
+    deadline = time.monotonic() + 120
+    while len(storage.existing_parts(out)) < n and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+
+
 def test_resume_after_the_process_is_killed_between_batches(sweep_file, local_run, tmp_path):
     out = tmp_path / "killed"
-    proc = subprocess.Popen([sys.executable, "-m", "miclic.cli", "sweep", str(sweep_file), "--out", str(out),
-                             "--batch-size", "1", "--no-progress", "--no-envelope"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 120
+    proc = _start_cli_sweep(sweep_file, out)
     try:
-        while len(storage.existing_parts(out)) < 3 and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.005)
+        _wait_for_parts(proc, out, 3)
     finally:
         proc.send_signal(signal.SIGKILL)
-        proc.wait()
+        proc.communicate()
     before = storage.existing_parts(out)
     assert 3 <= len(before) < N_RUNS, "the sweep should have been killed part-way"
     assert not (out / "results.parquet").exists()
     stamps = {p.name: p.stat().st_mtime_ns for p in before}
+
+    # resumed from the CLI, then interrupted with Ctrl-C: exit 130 and a hint to resume
+    proc = _start_cli_sweep(sweep_file, out, "--resume")
+    try:
+        _wait_for_parts(proc, out, len(before) + 2)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate()
+    if proc.returncode != 0:  # (it may have finished before the signal came)
+        assert proc.returncode == 130 and "run the same command with --resume to continue" in err, err
+    middle = storage.existing_parts(out)
+    assert {p.name: p.stat().st_mtime_ns for p in before} == {p.name: p.stat().st_mtime_ns for p in middle[:len(before)]}
+
     run = sweeps.run_sweep(sweeps.load_sweep(sweep_file), out, resume=True, batch_size=1)
-    assert run.batches_skipped == len(before) and run.batches_run == N_RUNS - len(before)
-    assert {p.name: p.stat().st_mtime_ns for p in before} == stamps
+    assert run.batches_skipped == len(middle) and run.batches_run == N_RUNS - len(middle)
+    assert {p.name: p.stat().st_mtime_ns for p in before} == stamps  # the first parts were never redone
     assert run.table["sim_id"].tolist() == list(range(N_RUNS))  # none lost, none twice
     pd.testing.assert_frame_equal(run.table, local_run.table)
 
@@ -202,6 +223,12 @@ def test_cli_runs_a_sweep_and_prints_where_the_outputs_are(sweep_file, tmp_path)
     assert res.returncode == 2 and "pass --resume to continue that sweep or --overwrite" in res.stderr
 
 
+def test_cli_crosscheck_count_is_checked_before_running(sweep_file, tmp_path):
+    res = _cli("sweep", str(sweep_file), "--out", str(tmp_path / "o"), "--crosscheck", "0")
+    assert res.returncode == 2 and "--crosscheck = 0 is invalid: must be between 1 and 24" in res.stderr
+    assert not (tmp_path / "o").exists()
+
+
 def test_cli_rejects_a_bad_sweep_file_before_running(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text('base = "paper_2019"\n[[axes]]\nkey = "launch.elevation_deg"\nvalues = []\n')
@@ -210,3 +237,14 @@ def test_cli_rejects_a_bad_sweep_file_before_running(tmp_path):
     assert not (tmp_path / "o").exists()
     res = _cli("sweep", "--dry-run")
     assert res.returncode == 0 and "2788 runs" in res.stdout and "valid; nothing run" in res.stdout
+
+
+@pytest.mark.slow
+def test_cli_crosscheck_writes_a_per_quantity_table(sweep_file, tmp_path):
+    pytest.importorskip("exudyn")
+    out = tmp_path / "cc"
+    res = _cli("sweep", str(sweep_file), "--out", str(out), "--no-progress", "--no-envelope", "--crosscheck", "2")
+    assert res.returncode in (0, 1), res.stderr  # 1: a quantity out of tolerance (the table says which)
+    table = pd.read_csv(out / "crosscheck_sweep.csv")
+    assert {"quantity", "tmm", "reference_value", "abs_diff", "passed"} <= set(table.columns)
+    assert table["case"].nunique() == 2 and "range_m" in set(table["quantity"])

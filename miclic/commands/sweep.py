@@ -46,9 +46,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="simulations per kernel launch and per Parquet part (default: the sweep file's run.batch_size)")
     parser.add_argument("--arch", default=None, help="Taichi arch: cpu or gpu (default: the sweep file's run.arch)")
     parser.add_argument("--max-tension", type=float, default=None, metavar="N",
-                        help="envelope: peak tension limit in N (default: the sweep file's [envelope], else 40000)")
+                        help="envelope: peak tension limit in N (default: the sweep file's [envelope], else 15000)")
     parser.add_argument("--max-aoa", type=float, default=None, metavar="DEG",
-                        help="envelope: powered-flight |angle of attack| limit in deg (default: sweep file, else 30)")
+                        help="envelope: powered-flight |angle of attack| limit in deg (default: sweep file, else 10)")
     parser.add_argument("--from-table", type=Path, default=None, metavar="RESULTS",
                         help="only (re)write the envelope tables and figures of a stored results.parquet")
     parser.add_argument("--no-envelope", action="store_true", help="skip the envelope tables and figures")
@@ -107,6 +107,15 @@ def main(args: argparse.Namespace) -> int:
     except ImportError as exc:
         print(f"miclic sweep: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+            bar = None
+        from sweeps import storage
+        done = len(storage.existing_parts(args.out))
+        print(f"miclic sweep: interrupted; {done} of {n_batches} batches are saved in {args.out / 'parts'}; "
+              f"run the same command with --resume to continue", file=sys.stderr)
+        return 130
     finally:
         if bar is not None:
             bar.close()
@@ -115,14 +124,17 @@ def main(args: argparse.Namespace) -> int:
     skipped = f" ({run.batches_skipped} of {run.n_batches} batches were already done)" if run.batches_skipped else ""
     print(f"{run.n_runs} runs: {counts}{skipped}")
     if run.runs_now:
-        print(f"ran {run.runs_now} runs in {wall:.1f} s: {run.runs_now / wall:.1f} runs/s "
-              f"(solver {run.solve_s:.1f} s, {run.runs_now / max(run.solve_s, 1e-9):.1f} runs/s in the solver calls; "
-              f"{backend} backend)")
+        print(f"ran {run.runs_now} runs in {wall:.1f} s: {run.runs_now / wall:.1f} runs/s ({backend} backend)")
+        _print_overhead(run, wall, backend)
     print(f"results: {args.out / 'results.parquet'} and {args.out / 'results.csv'} (units: {args.out / 'units.csv'})")
-    if not args.no_envelope:
+    if not args.no_envelope and defn.design != "grid":
+        print("envelope skipped: its tables and maps need a grid over elevation and linear mass "
+              "(this sweep is a Latin hypercube; analyse results.parquet directly)")
+    elif not args.no_envelope:
         try:
-            paths = write_envelope(run.table, args.out, defn.envelope, max_peak_tension_N=args.max_tension,
-                                   max_abs_aoa_deg=args.max_aoa)
+            from sweeps.storage import units
+            paths = write_envelope(run.table, args.out, defn.envelope, units=units(defn),
+                                   max_peak_tension_N=args.max_tension, max_abs_aoa_deg=args.max_aoa)
         except ScenarioError as exc:
             print(f"envelope skipped: {exc}")
         else:
@@ -130,6 +142,22 @@ def main(args: argparse.Namespace) -> int:
     if args.crosscheck is not None:
         return int(crosscheck(defn, run, args) or 0)
     return 0
+
+
+def _print_overhead(run, wall: float, backend: str) -> None:
+    """Time in the kernel launches against the sweep's wall time, and the work rate as `miclic bench`
+    reports it (ns per segment-stage = wall time x cores / segment-stages)."""
+    import math
+    if not (run.kernel_s > 0 and math.isfinite(run.kernel_s)):
+        return
+    line = (f"kernel launches {run.kernel_s:.1f} s of the {wall:.1f} s wall time: overhead "
+            f"{100.0 * (wall - run.kernel_s) / run.kernel_s:.1f} % (scenario building, packing, Parquet, start-up)")
+    if backend == "local" and run.segment_stages > 0:
+        from tmm_taichi import runtime
+        cores = runtime.cpu_threads()
+        line += (f"; {wall * cores / run.segment_stages * 1e9:.1f} ns per segment-stage over the wall time "
+                 f"({run.kernel_s * cores / run.segment_stages * 1e9:.1f} in the kernel; {cores} cores)")
+    print(line)
 
 
 def _print_paths(paths: dict) -> None:
