@@ -43,4 +43,11 @@ def simulate(scenario: miclic.Scenario, history: bool = True, settings: ExudynSe
     return ExudynResult(summary, hist, wall, steps, drv.dt, {**drv.stats, "solves": drv.n_solves})
 
 
-__all__ = ["ExudynResult", "ExudynSettings", "simulate"]
+def exudyn_version() -> str:
+    """The installed Exudyn version (for reports; Exudyn is imported only in this package)."""
+    import exudyn
+
+    return exudyn.__version__
+
+
+__all__ = ["ExudynResult", "ExudynSettings", "exudyn_version", "simulate"]

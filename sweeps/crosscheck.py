@@ -459,11 +459,11 @@ def plot_phi(histories: dict[str, pd.DataFrame], ks=(1, 50), *, path=None):
 def crosscheck_markdown(table: pd.DataFrame, runs: list[CaseRuns] | None = None, timing_df: pd.DataFrame | None = None,
                         figures: dict[str, str] | None = None, command: str = "miclic crosscheck") -> str:
     """The whole docs/CROSSCHECK.md page."""
-    import exudyn
+    from reference_exudyn import exudyn_version
 
     n_fail = int((~table.passed).sum())
     lines = ["# Cross-check: Riccati-TMM against the Kane and Exudyn references", "",
-             f"Regenerate with `{command}`. Exudyn {exudyn.__version__}. "
+             f"Regenerate with `{command}`. Exudyn {exudyn_version()}. "
              f"{len(table)} rows, {n_fail} failed.", "",
              "Tolerances (issue 3): TMM vs Kane 1e-8 rad and TMM vs Exudyn 1e-5 rad on the chain (max over the "
              "0.01 s history samples of the absolute angle difference); on `paper_2019`, range and flight time "
