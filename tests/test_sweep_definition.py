@@ -200,3 +200,13 @@ def test_invalid_combination_is_found_before_any_run(tmp_path):
 def test_unknown_sweep_name():
     with pytest.raises(ScenarioError, match="sweep = 'nonesuch' is invalid: must be a sweep TOML file or one of"):
         sweeps.load_sweep("nonesuch")
+
+
+def test_shipped_lhs_sweep_is_valid_and_continuous():
+    defn = sweeps.load_sweep("sweep_uncertainty_lhs")
+    table = points(defn)
+    assert defn.design == "lhs" and len(table) == 256
+    beta = table["pullout.beta"]
+    assert beta.between(0.1, 1.0).all() and beta.nunique() == 256  # sampled between the levels
+    assert validate_points(defn, table) == 256
+    assert "sweep_uncertainty_lhs" in sweeps.shipped_sweeps()
