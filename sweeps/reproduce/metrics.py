@@ -59,6 +59,12 @@ def mean_powered_tension(history: pd.DataFrame) -> float:
     return _time_mean(d["t"].to_numpy(), d["tension_N"].to_numpy())
 
 
+def coast_tension(history: pd.DataFrame, t_full: float) -> float:
+    """Time average of the base force between burnout (thrust 0) and full deployment, N."""
+    d = history[(history["thrust_N"] <= 0) & (history["t"] > 0) & (history["t"] <= t_full + 1e-9)]
+    return _time_mean(d["t"].to_numpy(), d["tension_N"].to_numpy()) if len(d) else math.nan
+
+
 def early_aoa(history: pd.DataFrame, window: float = EARLY_AOA_WINDOW_S) -> float:
     """Time average of |angle of attack| over 0 < t <= window, deg."""
     d = history[(history["t"] > 0) & (history["t"] <= window + 1e-9)]
@@ -78,6 +84,7 @@ def metrics(summaries: Mapping[int, Mapping], histories: Mapping[int, pd.DataFra
         if k in histories:
             m[f"early_aoa_deg_c{k}"] = early_aoa(histories[k])
             m[f"mean_powered_tension_N_c{k}"] = mean_powered_tension(histories[k])
+            m[f"coast_tension_N_c{k}"] = coast_tension(histories[k], m[f"full_deployment_time_s_c{k}"])
     if 2 in histories:
         m["case2_tension_before_N"], m["case2_tension_after_N"], m["case2_tension_peak_N"] = tension_jump(histories[2])
     if 4 in histories:
@@ -100,32 +107,33 @@ def ranking(m: dict, key: str, descending: bool) -> list[int]:
     return [k for _, k in sorted(vals, reverse=descending)]
 
 
-#: Rows of the numbers table: (metric prefix or name, quantity text, unit, per case?).
+#: Rows of the numbers table: (metric prefix or name, quantity text, unit, per case?, relative
+#: difference meaningful? (not where the paper's value is near zero)).
 TABLE_ROWS = (
-    ("segments_at_burnout", "segments deployed at burnout (t = 2 s)", "1", True),
-    ("full_deployment_time_s", "full-deployment time (150 segments out)", "s", True),
-    ("vy_at_full_deployment_mps", "rocket vertical velocity at full deployment", "m/s", True),
-    ("case2_tension_before_N", "case 2: base tension just before t = 0.75 s", "N", False),
-    ("case2_tension_after_N", "case 2: base tension just after t = 0.75 s", "N", False),
-    ("case4_mean_powered_tension_N", "case 4: mean base tension, powered phase", "N", False),
+    ("segments_at_burnout", "segments deployed at burnout (t = 2 s)", "1", True, True),
+    ("full_deployment_time_s", "full-deployment time (150 segments out)", "s", True, True),
+    ("vy_at_full_deployment_mps", "rocket vertical velocity at full deployment", "m/s", True, False),
+    ("case2_tension_before_N", "case 2: base tension just before t = 0.75 s", "N", False, True),
+    ("case2_tension_after_N", "case 2: base tension just after t = 0.75 s", "N", False, True),
+    ("case4_mean_powered_tension_N", "case 4: mean base tension, powered phase", "N", False, True),
 )
 
 TABLE_COLUMNS = ["quantity", "case", "unit", "paper", "ours", "difference", "relative_difference"]
 
 
 def numbers_table(m: dict) -> pd.DataFrame:
-    """One row per reported number: paper value, ours, ours - paper and (ours - paper) / |paper|,
-    then the best-case rows (difference 0 if the same case, else 1)."""
+    """One row per reported number: paper value, ours, ours - paper and (ours - paper) / |paper|
+    (NaN for the vertical velocities, whose paper values are near zero), then the best-case rows (difference 0 if the same case, else 1)."""
     targets = paper.targets()
     rows = []
-    for key, text, unit, per_case in TABLE_ROWS:
+    for key, text, unit, per_case, relative in TABLE_ROWS:
         for k in (paper.CASES if per_case else [None]):
             name = f"{key}_c{k}" if per_case else key
             case = k if per_case else int(key[4])
             p, o = targets[name], m.get(name, math.nan)
             d = o - p
             rows.append(dict(quantity=text, case=case, unit=unit, paper=p, ours=o, difference=d,
-                             relative_difference=d / abs(p) if p else math.nan))
+                             relative_difference=d / abs(p) if p and relative else math.nan))
     for key, text in (("best_case_by_criterion", f"best case by the paper's criterion: {paper.CRITERION}"),
                       ("best_case_by_range", "best case by range (x of the rocket at ground impact)")):
         o = m.get(key, math.nan)
@@ -180,3 +188,18 @@ def powered_tension_spread(history: pd.DataFrame, after: float = 0.3) -> tuple[f
     """(min, max) base force over the powered samples after t = `after`, N."""
     d = history[(history["thrust_N"] > 0) & (history["t"] > after)]
     return float(d["tension_N"].min()), float(d["tension_N"].max())
+
+
+def along_path_acceleration(history: pd.DataFrame, t: float) -> tuple[float, float]:
+    """(rocket acceleration along its velocity, m/s^2, from the two samples before t; rocket mass then, kg)."""
+    d = history[history["t"] < t - 1e-9].iloc[-2:]
+    v = d[["vx", "vy"]].to_numpy()
+    dt = float(d["t"].iloc[1] - d["t"].iloc[0])
+    u = v[1] / np.linalg.norm(v[1])
+    return float((v[1] - v[0]) @ u / dt), float(d["mass_kg"].iloc[1])
+
+
+def powered_impulse(history: pd.DataFrame, column: str) -> float:
+    """Time integral (trapezoid) of a column over the samples with thrust > 0 (N s for a force)."""
+    d = history[history["thrust_N"] > 0]
+    return float(np.trapezoid(d[column].to_numpy(), d["t"].to_numpy()))

@@ -37,8 +37,8 @@ class Settings:
 
     quick: bool = False
     timing_ns: tuple[int, ...] = (10, 25, 50, 100, 150, 200)
-    timing_t_max: float = 0.05       # s simulated per timing run (50 steps of 1e-3 s)
-    timing_repeats: int = 2          # fastest of
+    timing_t_max: float = 0.2        # s simulated per timing run (200 steps of 1e-3 s)
+    timing_repeats: int = 3          # fastest of
     timing_solvers: tuple[str, ...] = ("tmm", "tmm_batch", "kane", "exudyn")
     timing_batch: int = 16
     chain_n: int = 100
@@ -117,7 +117,7 @@ def write_figures(res: Results, fig_dir: Path, rel: str = "figures") -> dict[str
     t_line = (max(finite) if finite else 4.0) + 0.2
     made = {
         "fig3_timing": ("Fig. 3: time per step against N", lambda p: F.fig3_timing(res.timing.table, path=p,
-                        n_min=min(25, max(res.settings.timing_ns)))),
+                        n_min=res.timing.n_min)),
         "fig4_angles": ("Fig. 4: phi_1 and phi_50, N = 100", lambda p: F.fig4_angles(res.chain.histories, res.chain.ks,
                                                                                      path=p)),
         "fig5_aoa": ("Fig. 5: angle of attack, powered phase", lambda p: F.fig5_aoa(fl.histories, path=p)),

@@ -220,8 +220,12 @@ def figures(res) -> list[str]:
               "progressive or regressive burning change it gradually.", "",
               "**Ours:** peak base force " + ", ".join(f"case {k} {_kn(v)} at {_g(ptimes.get(k), 2)} s"
                                                        for k, v in peaks.items())
-              + " (over the whole flight; the arrest link acts at the tail, not at the base). The base force steps "
-              "with the thrust in case 2 and changes smoothly in the others, as in the paper.", ""]
+              + " (over the whole flight). The base force steps with the thrust in case 2 and changes smoothly in the "
+              "others, as in the paper. Between burnout and full deployment it averages "
+              + ", ".join(f"{_kn(v)}" for v in _per_case(m, "coast_tension").values())
+              + " (cases 1-4): once the motor stops, the line already in the air (about 700 kg against a 45 kg "
+              "rocket) flies on with its own momentum and hardly pulls on the rocket. The rise after full deployment "
+              "is the elastic arrest (MODEL.md section 4) stopping the line.", ""]
     # Fig. 7
     fl_rows = []
     for k, h in fl.histories.items():
@@ -246,7 +250,10 @@ def figures(res) -> list[str]:
               f"**Ours:** case 2 goes from {_kn(m.get('case2_tension_before_N'))} to "
               f"{_kn(m.get('case2_tension_after_N'))} at 0.75 s and then rises to {_kn(m.get('case2_tension_peak_N'))} "
               f"by the end of the 16 kN phase; case 4 averages {_kn(m.get('case4_mean_powered_tension_N'))} and stays "
-              f"between {_kn(lo4)} and {_kn(hi4)} after 0.3 s.", ""]
+              f"between {_kn(lo4)} and {_kn(hi4)} after 0.3 s"
+              + (f"; its small step at {_rope_time(fl.histories[4]):.2f} s is where the rope (0.5 kg/m) starts to "
+                 "leave the box, so the pick-up force (proportional to the next segment's linear mass) drops"
+                 if 4 in fl.histories and _rope_time(fl.histories[4]) < paper.BURN_TIME_S else "") + ".", ""]
     # Fig. 9
     vrows = []
     for k in (2, 4):
@@ -257,7 +264,8 @@ def figures(res) -> list[str]:
                          f"{_g(m.get(f'full_deployment_time_s_c{k}'))} s")
     lines += ["### Fig. 9: velocity components, cases 2 and 4", "", _img(res, "fig9_velocity", "Fig. 9"), "",
               "**Paper:** with its high initial thrust, case 4 pulls the line out in a shorter time than case 2.", "",
-              f"**Ours:** {'; '.join(vrows)}.", ""]
+              f"**Ours:** {'; '.join(vrows)}. After full deployment the elastic arrest stops the line and pulls "
+              "the rocket back (vx falls, then turns negative): a model choice of ours, not in the paper.", ""]
     # Fig. 10
     jumps = {k: M.tail_acceleration_jump(fl.histories[k]) for k in (2, 4) if k in fl.histories}
     j2 = jumps.get(2, (math.nan, math.nan))
@@ -275,6 +283,12 @@ def figures(res) -> list[str]:
                  ". This does **not** show the paper's contrast (sharp changes in case 2 at its thrust steps, smooth "
                  "in case 4)."), ""]
     return lines
+
+
+def _rope_time(h: pd.DataFrame, n_explosive: int = 100) -> float:
+    """First history time with all explosive segments out (the rope comes out next), s."""
+    d = h[h["segments_deployed"] >= n_explosive]
+    return float(d["t"].iloc[0]) if len(d) else math.inf
 
 
 # -- sensitivity ----------------------------------------------------------------------------------
@@ -310,13 +324,17 @@ def sensitivity(res) -> list[str]:
               "| variant | segments at burnout [1] | full deployment [s] | vy then [m/s] | case 2 before [kN] | "
               "case 2 after [kN] | case 4 mean [kN] | range [m] | distance [1] |",
               "|---|---|---|---|---|---|---|---|---|"]
+    def sg(x, nd):
+        return "-" if not np.isfinite(x) else f"{x:+.{nd}f}"
+
     for _, r in sens.oat.iloc[1:].iterrows():
-        lines.append(f"| `{r['variant']}` | {_delta(r, base, 'segments_at_burnout'):+.1f} | "
-                     f"{_delta(r, base, 'full_deployment_time_s'):+.3f} | {_delta(r, base, 'vy_at_full_deployment_mps'):+.2f} | "
-                     f"{(r['case2_tension_before_N'] - base['case2_tension_before_N']) / 1e3:+.2f} | "
-                     f"{(r['case2_tension_after_N'] - base['case2_tension_after_N']) / 1e3:+.2f} | "
-                     f"{(r['case4_mean_powered_tension_N'] - base['case4_mean_powered_tension_N']) / 1e3:+.2f} | "
-                     f"{_delta(r, base, 'range_m'):+.1f} | {r['distance']:.2f} |")
+        lines.append(f"| `{r['variant']}` | {sg(_delta(r, base, 'segments_at_burnout'), 1)} | "
+                     f"{sg(_delta(r, base, 'full_deployment_time_s'), 3)} | "
+                     f"{sg(_delta(r, base, 'vy_at_full_deployment_mps'), 2)} | "
+                     f"{sg((r['case2_tension_before_N'] - base['case2_tension_before_N']) / 1e3, 2)} | "
+                     f"{sg((r['case2_tension_after_N'] - base['case2_tension_after_N']) / 1e3, 2)} | "
+                     f"{sg((r['case4_mean_powered_tension_N'] - base['case4_mean_powered_tension_N']) / 1e3, 2)} | "
+                     f"{sg(_delta(r, base, 'range_m'), 1)} | {r['distance']:.2f} |")
     lines += ["", "`burned mass as Table 1's rates` gives cases 3 and 4 the propellant their printed burn rates "
               "integrate to (13.5 and 16.5 kg), with the flow still proportional to the thrust: see the "
               "discussion.", ""]
@@ -391,6 +409,18 @@ def _spread(sens, keys, key) -> float:
     return out
 
 
+def _weights() -> str:
+    sc = miclic.load_scenario("paper_2019")
+    g = sc.environment.gravity
+    return f"{(sc.rocket.mass - sc.rocket.propellant_mass) * g:.0f}-{sc.rocket.mass * g:.0f} N"
+
+
+def _rocket_drag(v: float) -> float:
+    sc = miclic.load_scenario("paper_2019")
+    q = 0.5 * sc.environment.air_density * v * v
+    return q * math.pi * sc.rocket.diameter ** 2 / 4 * sc.rocket_aero.cd0
+
+
 def discussion(res) -> list[str]:
     m, sens, fl = res.metrics, res.sensitivity, res.flights
     base = sens.baseline
@@ -408,17 +438,31 @@ def discussion(res) -> list[str]:
     txt = (f"**Segments at burnout and full deployment.** Ours {b_seg:.1f} segments at burnout on average (paper "
            f"{p_seg:.1f}), full deployment at {b_tf:.2f} s ({p_tf:.2f} s), vy then {b_vy:.1f} m/s ({p_vy:.2f} m/s). "
            "The burnout count is set by the powered phase, where the thrust dominates; the full-deployment numbers by "
-           "the coast after burnout, where only the rocket's momentum pulls the line. After burnout the paper's line "
+           "the coast after burnout, where the momentum of the line already in the air pulls the rest out (our base "
+           f"force then averages only {_kn(np.nanmean(list(_per_case(m, 'coast_tension').values())))}, Fig. 6), so "
+           "they are set by what resists the line: the pick-up at the box and the air. After burnout the paper's line "
            f"comes out at about {rate_paper:.0f} segments/s on average, ours at {rate_ours:.0f} segments/s: the "
            "paper's system loses speed much faster once the motor stops, so its rocket has passed its apex (vy < 0) "
            "when the line is out" + (", ours has not." if b_vy > 0 else ".") + " ")
+    vb = {k: float(fl.histories[k][fl.histories[k].t <= paper.BURN_TIME_S + 1e-9].iloc[-1].vy) for k in fl.histories}
+    if len(vb) == 4:
+        ball = {k: vb[k] - 9.81 * (paper.FULL_DEPLOYMENT_TIME_S[k] - paper.BURN_TIME_S) for k in paper.CASES}
+        txt += ("Most of the vy difference is this timing: our rockets, coasting from their burnout state under "
+                "gravity alone to the paper's full-deployment times, would have vy = "
+                + ", ".join(f"{v:.1f}" for v in ball.values()) + " m/s then (paper "
+                + ", ".join(f"{paper.VY_AT_FULL_DEPLOYMENT_MPS[k]:.2f}" for k in paper.CASES) + "). ")
     if "pullout.beta" in keys:
         vals, rows = _oat_param(sens, "pullout.beta")
         b_s = _crossing(vals, [_case_mean(r, "segments_at_burnout") for r in rows], p_seg)
         b_t = _crossing(vals, [_case_mean(r, "full_deployment_time_s") for r in rows], p_tf)
+        lo, hi = min(vals), max(vals)
         txt += ("The pick-up factor beta moves both together (more beta: fewer segments at burnout, later full "
-                f"deployment); in the one-at-a-time set the mean segment count matches the paper's at beta = "
-                f"{_g(b_s)} and the mean full-deployment time at beta = {_g(b_t)}, so no beta alone matches both. ")
+                "deployment); in the one-at-a-time set the mean segment count matches the paper's "
+                + (f"at beta = {_g(b_s)}" if np.isfinite(b_s) else f"at no beta in {lo:g}-{hi:g}")
+                + " and the mean full-deployment time "
+                + (f"at beta = {_g(b_t)}" if np.isfinite(b_t) else f"at no beta in {lo:g}-{hi:g}")
+                + (", so no beta alone matches both. " if not (np.isfinite(b_s) and np.isfinite(b_t))
+                   or abs(b_s - b_t) > 0.03 else ". "))
     if "pullout.beta" in keys and "line.ct" in keys:
         sb = _slope(sens, "pullout.beta", "full_deployment_time_s", "segments_at_burnout")
         sc_ = _slope(sens, "line.ct", "full_deployment_time_s", "segments_at_burnout")
@@ -435,57 +479,81 @@ def discussion(res) -> list[str]:
             f"({_g(best['distance_segments'] * S.SCALES['segments_at_burnout'], 1)} segments RMS).")
     if "line.ct" in bv and "line.sections[0].diameter" in bv:
         sc0 = miclic.load_scenario("paper_2019")
+        d_solid = math.sqrt(4 * sc0.line.sections[0].linear_mass / (math.pi * 1600.0))
         txt += (f" Its tangential drag per metre of line, C_t pi d = {bv['line.ct'] * math.pi * bv['line.sections[0].diameter']:.4f} m, "
                 f"is {bv['line.ct'] * bv['line.sections[0].diameter'] / (sc0.line.ct * sc0.line.sections[0].diameter):.0f} "
                 "times the shipped one: either the paper's line has much more drag than we assume, or its pick-up model "
-                "(ref. [25], not given) resists the line more as it lengthens.")
+                "(ref. [25], not given) resists the line more as it lengthens. (For scale: "
+                f"{sc0.line.sections[0].linear_mass:g} kg/m of an explosive of about 1600 kg/m^3 is a solid rod "
+                f"{d_solid:.3f} m across, so the shipped {sc0.line.sections[0].diameter:g} m is on the thin side; the "
+                "line's real diameter, with its cover, is not in the paper.)")
     aero = [k for k in keys if k.startswith("rocket_aero.")]
     line_k = [k for k in keys if not k.startswith("rocket_aero.")]
     if aero and line_k:
         txt += (f" The rocket's aerodynamics matter less: over their one-at-a-time ranges they move the mean "
                 f"full-deployment time by at most {_spread(sens, aero, 'full_deployment_time_s'):.3f} s, the line inputs "
-                f"by up to {_spread(sens, line_k, 'full_deployment_time_s'):.3f} s, because the line's tension, not the "
-                "air, dominates the rocket's loads.")
+                f"by up to {_spread(sens, line_k, 'full_deployment_time_s'):.3f} s. The rocket's air loads are small: "
+                f"its drag at 60 m/s is about {_rocket_drag(60.0):.0f} N with the assumed diameter and C_D0, against "
+                f"its weight of {_weights()} and a base force of several kN in the powered phase.")
     lines += [txt, ""]
 
-    # case 2 step
+    # case 2 step and the tension levels
     jump = m.get("case2_tension_after_N", math.nan) - m.get("case2_tension_before_N", math.nan)
     dF = 8e3
-    m_r = math.nan
+    lines += [f"**Case 2 tension step.** Ours steps by {_kn(jump)} ({100 * jump / dF:.0f} % of the thrust step of "
+              f"{dF / 1e3:.0f} kN); the paper's, about 10 kN, is larger than the thrust step. With rigid segments and "
+              "ideal hinges (ours and the paper's model) the base force is an algebraic function of the accelerations, "
+              "so a thrust step is shared at once between the rocket's inertia and the line's effective inertia at the "
+              "base (MODEL.md section 6: f_1 = K_1 a_B + b_1); for a line pulling nearly along the rocket's axis, as "
+              "here, the base force then rises by less than the thrust step. A larger step needs an overshoot (an "
+              "elastic bridle or line, which neither model has), or the paper's 15 kN is the level later in the 16 kN "
+              f"phase: ours reaches {_kn(m.get('case2_tension_peak_N'))} by its end at 1.25 s.", ""]
+    txt = ("**The tension levels: case 2 before the step and the case 4 mean.** Ours "
+           f"{_kn(m.get('case2_tension_before_N'))} (paper about 5 kN) and {_kn(m.get('case4_mean_powered_tension_N'))} "
+           f"(about 7 kN); across the sensitivity variants they span {_kn(_min(sens, 'case2_tension_before_N'))} - "
+           f"{_kn(_max(sens, 'case2_tension_before_N'))} and {_kn(_min(sens, 'case4_mean_powered_tension_N'))} - "
+           f"{_kn(_max(sens, 'case4_mean_powered_tension_N'))}, so the inputs varied here do not close the gap. "
+           "The rocket's own momentum balance says why: in the powered phase the base force is the thrust less what "
+           "the rocket itself needs to accelerate and to climb.")
     if 2 in fl.histories:
-        h = fl.histories[2]
-        m_r = float(h[h.t < paper.CASE2_JUMP_TIME_S].iloc[-1]["mass_kg"])
-    lo_before = _min(sens, "case2_tension_before_N")
-    txt = (f"**Case 2 tension step.** Ours steps by {_kn(jump)} when the thrust steps by {dF / 1e3:.0f} kN; the "
-           "paper's step, about 10 kN, is larger than the thrust step. In a model of rigid segments and ideal hinges "
-           "(ours and the paper's) the base force is an algebraic function of the accelerations: a thrust step dF is "
-           f"shared between the rocket ({m_r:.1f} kg then) and the line's effective inertia at the base, so the base "
-           "force can rise by at most dF. A larger step needs an overshoot, i.e. an elastic bridle or line, or the "
-           "paper's 15 kN is the level later in the 16 kN phase: ours reaches "
-           f"{_kn(m.get('case2_tension_peak_N'))} by its end at 1.25 s. Before the step our tension "
-           f"({_kn(m.get('case2_tension_before_N'))}) is above the paper's 5 kN")
-    if lo_before > paper.CASE2_TENSION_BEFORE_N + 500:
-        txt += (f", and no variant in the sensitivity sets brings it below {_kn(lo_before)}: the pick-up and drag "
-                "inputs varied here do not explain it. At 0.74 s the base force is mostly the weight and inertia of "
-                "the explosive line already out plus the pick-up force; a lower value needs a lighter pulled line or a "
-                "different pick-up model.")
-    else:
-        txt += f"; the lowest value among the sensitivity variants is {_kn(lo_before)}."
+        a2, m2 = M.along_path_acceleration(fl.histories[2], paper.CASE2_JUMP_TIME_S)
+        need = a2 + (m.get("case2_tension_before_N", math.nan) - paper.CASE2_TENSION_BEFORE_N) / m2
+        txt += (f" Just before 0.75 s our case 2 rocket ({m2:.1f} kg) accelerates along its path at {a2:.1f} m/s^2; "
+                f"with 5 kN instead of ours at the base, and the line pulling about along the path, it would accelerate "
+                f"at about {need:.0f} m/s^2.")
+    if 4 in fl.histories:
+        h4 = fl.histories[4]
+        jt = M.powered_impulse(h4, "tension_N")
+        jf = M.powered_impulse(h4, "thrust_N")
+        dur = float(h4[h4.thrust_N > 0].t.max() - h4[h4.thrust_N > 0].t.min())
+        jp = paper.CASE4_MEAN_POWERED_TENSION_N * dur
+        m_mean = float(h4[h4.thrust_N > 0].mass_kg.mean())
+        txt += (f" In case 4 the line takes {jt / 1e3:.1f} kN s of the {jf / 1e3:.1f} kN s impulse in ours; a 7 kN "
+                f"average takes {jp / 1e3:.1f} kN s, leaving {(jt - jp) / 1e3:.1f} kN s more for a rocket of "
+                f"{m_mean:.0f} kg on average: roughly {(jt - jp) / m_mean:.0f} m/s more speed at burnout than ours. Yet "
+                f"the paper has fewer segments out at burnout ({paper.SEGMENTS_AT_BURNOUT[4]} against our "
+                f"{_g(m.get('segments_at_burnout_c4'), 0)}), i.e. its rocket is no farther from the box. Within a model "
+                "like the paper's equations (1)-(3) its tension levels and its deployment numbers are hard to reconcile; "
+                "the paper gives its tensions only as approximate values, or its tension is not the force that "
+                "decelerates the rocket along its path.")
     lines += [txt, ""]
-    lines += [f"**Case 4 mean tension.** Ours {_kn(m.get('case4_mean_powered_tension_N'))} against about 7 kN; the "
-              f"sensitivity variants span {_kn(_min(sens, 'case4_mean_powered_tension_N'))} to "
-              f"{_kn(_max(sens, 'case4_mean_powered_tension_N'))}. The cause is the one of the level before the case 2 "
-              "step: the force needed to pick up and accelerate the line in the powered phase.", ""]
 
     # best case
     rk = M.ranking(m, "range_m", True)
     txt = (f"**Best case.** By the paper's criterion ours is case {_g(m.get('best_case_by_criterion'), 0)}"
            + (" as in the paper." if m.get("best_case_by_criterion") == paper.BEST_CASE else ", not the paper's case 4."))
     if len(rk) == 4:
+        xs_full = []
+        for k in paper.CASES:
+            h, tf = fl.histories[k], m.get(f"full_deployment_time_s_c{k}", math.nan)
+            xs_full.append(float(h[h.t <= tf + 1e-9].iloc[-1].x) if np.isfinite(tf) else math.nan)
+        ranges = [m.get(f"range_m_c{k}", math.nan) for k in paper.CASES]
         txt += (f" By range ours orders the cases {_ord_text(rk, '>')}: the regressive motor gets the line out first "
-                f"but its rocket lands {'shortest' if rk[-1] == 4 else 'at position ' + str(rk.index(4) + 1)}. The "
-                "paper reports no ranges, so this cannot be compared; it is why the criterion is stated with the "
-                "result.")
+                f"but its rocket lands {'shortest' if rk[-1] == 4 else 'at position ' + str(rk.index(4) + 1)}. Our "
+                f"ranges are shaped by the arrest: the rockets are at x = {np.nanmin(xs_full):.0f}-{np.nanmax(xs_full):.0f} m "
+                f"at full deployment and land at {np.nanmin(ranges):.0f}-{np.nanmax(ranges):.0f} m, pulled back by the "
+                "elastic arresting link (MODEL.md section 4), which the paper does not describe. The paper reports no "
+                "ranges, so this cannot be compared; it is why the criterion is stated with the result.")
     lines += [txt, ""]
 
     # open points
@@ -518,7 +586,7 @@ def discussion(res) -> list[str]:
               "- *Other choices* the paper does not state: a new segment leaves the box moving with the tail (no "
               "pick-up impulse, MODEL.md section 4), no launcher rail, a constant centre of mass, penalty ground "
               "contact (it acts on the line near the box; not varied here) and an elastic arrest that acts only "
-              "after full deployment, so not on the reported numbers.", ""]
+              "after full deployment, so not on the reported numbers (but on the range).", ""]
     return lines
 
 

@@ -39,13 +39,14 @@ def available(solver: str) -> bool:
 @dataclass
 class Timing:
     """table: crosscheck.timing rows (solver, n_segments, steps, wall_s, s_per_step);
-    slopes: fitted log-log slope per solver; skipped: solvers not run."""
+    slopes: fitted log-log slope per solver (N >= n_min); skipped: solvers not run."""
 
     table: pd.DataFrame
     slopes: dict[str, float]
     skipped: list[str] = field(default_factory=list)
     t_max: float = 0.0
     repeats: int = 1
+    n_min: int = 25  # slopes fitted over N >= n_min
 
 
 def timing(ns, t_max: float, repeats: int, solvers=("tmm", "tmm_batch", "kane", "exudyn"), batch: int = 16,
@@ -53,8 +54,8 @@ def timing(ns, t_max: float, repeats: int, solvers=("tmm", "tmm_batch", "kane", 
     """Wall time per step against N (paper Fig. 3), fastest of `repeats` runs of t_max seconds."""
     run = [s for s in solvers if available(s)]
     df = cc.timing(ns, t_max=t_max, batch=batch, solvers=tuple(run), arch=arch, repeats=repeats, progress=progress)
-    n_min = min(25, max(ns)) if len(ns) > 2 else min(ns)
-    return Timing(df, cc.fitted_slopes(df, n_min=n_min), [s for s in solvers if s not in run], t_max, repeats)
+    n_min = 25 if sum(n >= 25 for n in ns) >= 2 else min(ns)
+    return Timing(df, cc.fitted_slopes(df, n_min=n_min), [s for s in solvers if s not in run], t_max, repeats, n_min)
 
 
 @dataclass
