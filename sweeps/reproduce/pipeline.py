@@ -106,7 +106,22 @@ def run(settings: Settings, progress=None) -> Results:
                   settings.seed, settings.sweep_t_max, settings.refine_shrink, settings.arch, say)
     say(f"sensitivity: {sens.runs} runs in {st['sensitivity']:.1f} s")
     machine = f"{platform.machine()}, {platform.system()}, Python {platform.python_version()}"
+    src = source_version()
+    if src:
+        machine = f"source {src}, " + machine
     return Results(settings, fl, m, table, timing, chain, sens, st, machine=machine)
+
+
+def source_version() -> str:
+    """`git describe --always --dirty` of the checkout this package runs from ('' if not a git checkout)."""
+    import subprocess
+
+    try:
+        r = subprocess.run(["git", "-C", str(Path(__file__).resolve().parent), "describe", "--always", "--dirty"],
+                           capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return ""
+    return r.stdout.strip() if r.returncode == 0 else ""
 
 
 def write_figures(res: Results, fig_dir: Path, rel: str = "figures") -> dict[str, str]:
