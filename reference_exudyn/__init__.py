@@ -21,7 +21,8 @@ from .settings import ExudynSettings
 @dataclass
 class ExudynResult:
     """summary: dict (miclic.SUMMARY_KEYS); history: DataFrame; wall_time_s: s; n_steps: accepted steps
-    (a step split by a deployment event counts twice); dt: step, s; stats: solver counters."""
+    (a step split by a deployment event counts twice); dt: step, s; stats: solver counters;
+    build_time_s: the part of wall_time_s spent building and assembling the initial system, s."""
 
     summary: dict
     history: pd.DataFrame
@@ -29,6 +30,7 @@ class ExudynResult:
     n_steps: int
     dt: float
     stats: dict
+    build_time_s: float = 0.0
 
 
 def simulate(scenario: miclic.Scenario, history: bool = True, settings: ExudynSettings | None = None,
@@ -40,7 +42,7 @@ def simulate(scenario: miclic.Scenario, history: bool = True, settings: ExudynSe
     if dt is not None:
         settings = ExudynSettings(**{**settings.__dict__, "dt": dt})
     summary, hist, wall, steps, drv = simulate_scenario(scenario, settings, history)
-    return ExudynResult(summary, hist, wall, steps, drv.dt, {**drv.stats, "solves": drv.n_solves})
+    return ExudynResult(summary, hist, wall, steps, drv.dt, {**drv.stats, "solves": drv.n_solves}, drv.build_time_s)
 
 
 def exudyn_version() -> str:

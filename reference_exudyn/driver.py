@@ -246,6 +246,7 @@ def simulate_scenario(scenario: miclic.Scenario, settings: ExudynSettings | None
     drv = Driver(scenario, settings, history)
     t0 = time.perf_counter()
     drv.build()
+    drv.build_time_s = time.perf_counter() - t0
     summary, hist = drv.run()
     wall = time.perf_counter() - t0
     return summary, hist, wall, drv.n_steps, drv

@@ -363,7 +363,8 @@ def _time_once(solver: str, sc: miclic.Scenario, batch: int, arch: str | None) -
             return reference_kane.simulate(sc, history=False).wall_time_s, 1
     if solver == "exudyn":
         import reference_exudyn
-        return reference_exudyn.simulate(sc, history=False, dt=sc.integration.dt).wall_time_s, 1
+        res = reference_exudyn.simulate(sc, history=False, dt=sc.integration.dt)
+        return res.wall_time_s - res.build_time_s, 1  # the time loop, like Kane's
     raise ValueError(f"unknown solver {solver!r}")
 
 
@@ -393,7 +394,7 @@ def timing(ns=TIMING_NS, t_max: float = 0.2, batch: int = 64, solvers=("tmm", "t
     return pd.DataFrame(rows)
 
 
-def fitted_slopes(df: pd.DataFrame, n_min: int = 25) -> dict[str, float]:
+def fitted_slopes(df: pd.DataFrame, n_min: int = 100) -> dict[str, float]:
     """Slope of log(s_per_step) against log(N) per solver, fitted over N >= n_min."""
     out = {}
     for solver, g in df.groupby("solver", sort=False):
@@ -407,7 +408,7 @@ LABELS = {"tmm": "Riccati-TMM (Taichi), 1 run", "tmm_batch": "Riccati-TMM, per r
           "kane": "Kane (dense, numpy)", "exudyn": "Exudyn (redundant, gen.-alpha)"}
 
 
-def plot_timing(df: pd.DataFrame, *, ax=None, path=None, n_min: int = 25):
+def plot_timing(df: pd.DataFrame, *, ax=None, path=None, n_min: int = 100):
     """Log-log wall time per step against N with fitted slopes (paper Fig. 3). Returns the Figure."""
     import matplotlib
     matplotlib.use("Agg")
@@ -491,7 +492,10 @@ def crosscheck_markdown(table: pd.DataFrame, runs: list[CaseRuns] | None = None,
         slopes = fitted_slopes(timing_df)
         lines += ["## Cost per step against N (paper Fig. 3)", "",
                   "Validation chain, dt = 1e-3 s for every solver, wall time per step (fastest of 3 runs of "
-                  "200 steps); TMM without its kernel compile, on the CPU; Kane with OpenBLAS on one thread. Fitted log-log slopes (N >= 25): "
+                  "200 steps, time loop only); TMM without its kernel compile, on the CPU; Kane with OpenBLAS on one "
+                  "thread. Below N of about 100 every solver's cost is mostly its fixed per-step overhead (Python "
+                  "calls, kernel launch), so the slopes are fitted for N >= 100, where the O(N^3) of the dense Kane "
+                  "solve shows. Fitted log-log slopes: "
                   + ", ".join(f"{s} {v:.2f}" for s, v in slopes.items()) + ".", ""]
         piv = timing_df.pivot(index="n_segments", columns="solver", values="s_per_step")
         lines += ["| N | " + " | ".join(f"{c} (s/step)" for c in piv.columns) + " |",
