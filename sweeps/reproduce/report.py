@@ -177,15 +177,22 @@ def figures(res) -> list[str]:
               f"**Ours:** validation chain (MODEL.md section 10), wall time per step, fastest of {tm.repeats} run(s) of "
               f"{tm.t_max * 1e3:.0f} steps at dt = 1e-3 s for every solver; TMM without its kernel compile, "
               "`TMM (batch)` is the time per simulation in a batch of "
-              f"{res.settings.timing_batch}; Kane with OpenBLAS on one thread; on this shared 2-core machine the "
-              f"points are noisy (a factor of about 2). Fitted log-log slopes: {slopes}."
+              f"{res.settings.timing_batch}; Kane with OpenBLAS on one thread. Other work shared this 2-core machine, "
+              f"so the points vary from run to run. Fitted log-log slopes (N >= {tm.n_min}): {slopes}."
               + (f" Not timed: {', '.join(tm.skipped)} (not importable)." if tm.skipped else ""), "",
               "| N | " + " | ".join(f"{NAMES.get(c, c)} [s/step]" for c in piv.columns) + " |",
               "|---|" + "---|" * len(piv.columns)]
     lines += [f"| {n} | " + " | ".join(f"{v:.3g}" for v in row) + " |" for n, row in piv.iterrows()]
-    lines += ["", "TMM's cost per step is O(N) by construction (one sweep each way, MODEL.md section 6); at small N "
-              "a single run is dominated by the fixed cost of a kernel launch and of the event logic, so its fitted "
-              "slope is below 1. Kane's dense mass matrix is O(N^2) to build and O(N^3) to factor.", ""]
+    s_tmm = tm.slopes.get("tmm", math.nan)
+    lines += ["", "TMM's cost per step is O(N) by construction (one sweep each way, MODEL.md section 6)"
+              + (f"; its fitted slope {s_tmm:.2f} is near 1" if 0.8 <= s_tmm <= 1.25 else
+                 (f"; its fitted slope {s_tmm:.2f} is below 1 because at these sizes a single run is dominated by "
+                  "fixed costs (the kernel launch, the event logic)" if s_tmm < 0.8 else
+                  f"; its fitted slope {s_tmm:.2f} is above 1 (other load on the machine, cache effects at large N)"))
+              + ". Kane's dense mass matrix costs O(N^2) to build and O(N^3) to factor"
+              + ("; at these sizes its Python and numpy call overheads still weigh, so its fitted slope is below 3"
+                 if tm.slopes.get("kane", 3.0) < 2.8 else "")
+              + ". The claims table above says whether TMM is faster at every N.", ""]
     # Fig. 4
     diffs = "; ".join(f"{NAMES.get(s, s)}: {col} within {d:.1e} rad" for (s, col), d in ch.max_diff_rad.items())
     lines += ["### Fig. 4: angles of segments 1 and 50, N = 100", "", _img(res, "fig4_angles", "Fig. 4"), "",
@@ -222,7 +229,7 @@ def figures(res) -> list[str]:
                                                        for k, v in peaks.items())
               + " (over the whole flight). The base force steps with the thrust in case 2 and changes smoothly in the "
               "others, as in the paper. Between burnout and full deployment it averages "
-              + ", ".join(f"{_kn(v)}" for v in _per_case(m, "coast_tension").values())
+              + ", ".join(f"{_kn(v)}" for v in _per_case(m, "coast_tension_N").values())
               + " (cases 1-4): once the motor stops, the line already in the air (about 700 kg against a 45 kg "
               "rocket) flies on with its own momentum and hardly pulls on the rocket. The rise after full deployment "
               "is the elastic arrest (MODEL.md section 4) stopping the line.", ""]
@@ -439,7 +446,7 @@ def discussion(res) -> list[str]:
            f"{p_seg:.1f}), full deployment at {b_tf:.2f} s ({p_tf:.2f} s), vy then {b_vy:.1f} m/s ({p_vy:.2f} m/s). "
            "The burnout count is set by the powered phase, where the thrust dominates; the full-deployment numbers by "
            "the coast after burnout, where the momentum of the line already in the air pulls the rest out (our base "
-           f"force then averages only {_kn(np.nanmean(list(_per_case(m, 'coast_tension').values())))}, Fig. 6), so "
+           f"force then averages only {_kn(np.nanmean(list(_per_case(m, 'coast_tension_N').values())))}, Fig. 6), so "
            "they are set by what resists the line: the pick-up at the box and the air. After burnout the paper's line "
            f"comes out at about {rate_paper:.0f} segments/s on average, ours at {rate_ours:.0f} segments/s: the "
            "paper's system loses speed much faster once the motor stops, so its rocket has passed its apex (vy < 0) "
@@ -447,10 +454,20 @@ def discussion(res) -> list[str]:
     vb = {k: float(fl.histories[k][fl.histories[k].t <= paper.BURN_TIME_S + 1e-9].iloc[-1].vy) for k in fl.histories}
     if len(vb) == 4:
         ball = {k: vb[k] - 9.81 * (paper.FULL_DEPLOYMENT_TIME_S[k] - paper.BURN_TIME_S) for k in paper.CASES}
-        txt += ("Most of the vy difference is this timing: our rockets, coasting from their burnout state under "
+        ours_vy = {k: base[f"vy_at_full_deployment_mps_c{k}"] for k in paper.CASES}
+        part = np.mean([ours_vy[k] - ball[k] for k in paper.CASES])
+        whole = np.mean([ours_vy[k] - paper.VY_AT_FULL_DEPLOYMENT_MPS[k] for k in paper.CASES])
+        sc0 = miclic.load_scenario("paper_2019")
+        m_dry = sc0.rocket.mass - sc0.rocket.propellant_mass
+        pull = np.mean([m_dry * (ball[k] - paper.VY_AT_FULL_DEPLOYMENT_MPS[k])
+                        / (paper.FULL_DEPLOYMENT_TIME_S[k] - paper.BURN_TIME_S) for k in paper.CASES])
+        txt += ("Part of the vy difference is this timing: our rockets, coasting from their burnout state under "
                 "gravity alone to the paper's full-deployment times, would have vy = "
                 + ", ".join(f"{v:.1f}" for v in ball.values()) + " m/s then (paper "
-                + ", ".join(f"{paper.VY_AT_FULL_DEPLOYMENT_MPS[k]:.2f}" for k in paper.CASES) + "). ")
+                + ", ".join(f"{paper.VY_AT_FULL_DEPLOYMENT_MPS[k]:.2f}" for k in paper.CASES)
+                + f"): the later deployment accounts for {part:.1f} of the {whole:.1f} m/s (mean over the cases); the "
+                f"rest needs a mean downward pull of about {pull:.0f} N on the {m_dry:g} kg rocket during the paper's "
+                "coast, where ours hardly pulls. ")
     if "pullout.beta" in keys:
         vals, rows = _oat_param(sens, "pullout.beta")
         b_s = _crossing(vals, [_case_mean(r, "segments_at_burnout") for r in rows], p_seg)
