@@ -354,7 +354,13 @@ def sensitivity(res) -> list[str]:
               "| parameter | shipped | closest |", "|---|---|---|"]
     lines += [f"| `{k}` | {S.baseline_value(k, sc):g} | {v:.3g} |" for k, v in vals.items()]
     bt = M.numbers_table(best.to_dict())
+    n_search = len(sens.search)
     lines += ["", "Its numbers:", "", M.to_markdown(bt), "",
+              f"The search is coarse ({n_search} points in {len(sens.params)} dimensions) and its closest point is one of "
+              "a family rather than a unique answer: the line's diameter d and skin friction C_t act on the tangential "
+              "drag only through their product C_t d (and d on the cross-flow drag through C_n d, which hardly matters "
+              "here: see the C_n rows above). Read it as the level of line resistance the paper's numbers need, not as "
+              "measured values of the inputs.", "",
               "The best variant for each group of numbers alone shows which numbers pull against each other:", "",
               "| numbers fitted alone | variant | its distance on them | on all | "
               + " | ".join(f"`{p.key}`" for p in sens.params) + " |",
