@@ -26,6 +26,7 @@ from .layout import *  # noqa: F403 -- the column indices are the kernel's vocab
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 NAN = float("nan")
+INV = {k: 1.0 / k for k in (3, 6, 12, 20, 30)}  # reciprocals folded at compile time
 LIMIT_POS = 1e7  # |position| m, |velocity| m/s, |rate| rad/s beyond which a run is 'diverged'
 
 
@@ -181,7 +182,7 @@ def func_pass_riccati(b, n, info_f: ti.template(), seg: ti.template(), scr: ti.t
         key = kxy * c + kyy * s
         wx = l * (0.5 * m * nx + knx)
         wy = l * (0.5 * m * ny + kny)
-        idn = 1.0 / (m * l * l / 3.0 + l * l * (nx * knx + ny * kny))
+        idn = 1.0 / (m * l * l * INV[3] + l * l * (nx * knx + ny * kny))
         hh = 0.5 * l * ((nx * fx + ny * fy) + 2.0 * om2 * l * (nx * kex + ny * key) - 2.0 * (nx * bx + ny * by)) * idn
         scr[b, i, WX] = wx
         scr[b, i, WY] = wy
@@ -345,11 +346,12 @@ def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i
         snn = 0.0
         ad = ti.abs(d)
         if s < 3 and ad <= 0.01:
-            d2 = d * d  # series to d^5 / d^6: rounding-exact for |d| <= 0.01
+            d2 = d * d  # series to d^5 / d^6: within an ulp for |d| <= 0.01
             c0 = scr[b, i, C0]
             s0 = scr[b, i, S0]
-            sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0))
-            cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0))
+            # multiplications by reciprocals: without fast-math a division by a constant stays a division
+            sd = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20]))
+            cd = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30]))
             cn = c0 * cd - s0 * sd
             snn = s0 * cd + c0 * sd
         elif s < 3 and ad <= 0.2:
