@@ -158,9 +158,11 @@ def run_tmm(sc: miclic.Scenario, history: bool = True, arch: str | None = None) 
 
 
 def run_kane(sc: miclic.Scenario, history: bool = True) -> SolverRun:
+    """Kane with numpy's OpenBLAS on one thread (several threads are slower on a busy machine)."""
     import reference_kane
 
-    res = reference_kane.simulate(sc, history=history)
+    with blas_threads(1):
+        res = reference_kane.simulate(sc, history=history)
     return SolverRun("kane", res.summary, res.history, res.wall_time_s, sc.integration.dt)
 
 
