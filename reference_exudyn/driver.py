@@ -86,7 +86,7 @@ class Driver:
             if ok:
                 return
             self.stats["retries"] += 1
-            log.warning("generalized-alpha failed from t = %.6f s at rho = %.2f (%s); retrying", t0, rho, err)
+            log.warning("generalized-alpha failed from t = %.6f s at spectral radius %.2f (%s)", t0, rho, err or "Newton")
             mbs.systemData.SetSystemState(start_state, exu.ConfigurationType.Initial)
             self.event = None
         raise SolverFailed(f"generalized-alpha failed from t = {t0:.6f} s: {err}")

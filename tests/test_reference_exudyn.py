@@ -155,3 +155,13 @@ def test_load_jacobian_is_block_diagonal():
                     assert np.allclose(blk, blocks[a], rtol=1e-3, atol=1e-2 * (1 + np.abs(blocks[a]).max()))
                 else:
                     assert np.all(blk == 0.0)
+
+
+def test_a_failing_solver_ends_the_run_as_diverged():
+    """Newton cannot converge (one iteration, zero tolerance): status 'diverged', not an exception."""
+    sc = chain(3, **{"integration.t_max": 0.05})
+    bad = rx.ExudynSettings(max_newton_iterations=1, newton_rel_tol=1e-30, newton_abs_tol=1e-30, retry_radii=(0.8,))
+    res = rx.simulate(sc, settings=bad)
+    assert res.summary["status"] == "diverged"
+    assert res.summary["end_time_s"] == 0.0
+    assert res.stats["retries"] == 2  # rho 0.9, then 0.8
