@@ -44,7 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: one per core)")
     parser.add_argument("--batch-size", type=int, default=None,
                         help="simulations per kernel launch and per Parquet part (default: the sweep file's run.batch_size)")
-    parser.add_argument("--arch", default=None, help="Taichi arch: cpu or gpu (default: the sweep file's run.arch)")
+    parser.add_argument("--arch", default=None, choices=("cpu", "cuda"),
+                        help="Taichi arch (default: the sweep file's run.arch, else cpu)")
     parser.add_argument("--max-tension", type=float, default=None, metavar="N",
                         help="envelope: peak tension limit in N (default: the sweep file's [envelope], else 15000)")
     parser.add_argument("--max-aoa", type=float, default=None, metavar="DEG",
