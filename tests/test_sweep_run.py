@@ -239,7 +239,6 @@ def test_cli_rejects_a_bad_sweep_file_before_running(tmp_path):
     assert res.returncode == 0 and "2788 runs" in res.stdout and "valid; nothing run" in res.stdout
 
 
-@pytest.mark.slow
 def test_cli_crosscheck_writes_a_per_quantity_table(sweep_file, tmp_path):
     pytest.importorskip("exudyn")
     out = tmp_path / "cc"
@@ -248,3 +247,4 @@ def test_cli_crosscheck_writes_a_per_quantity_table(sweep_file, tmp_path):
     table = pd.read_csv(out / "crosscheck_sweep.csv")
     assert {"quantity", "tmm", "reference_value", "abs_diff", "passed"} <= set(table.columns)
     assert table["case"].nunique() == 2 and "range_m" in set(table["quantity"])
+    assert table["case"].str.contains("rocket.diameter=0.13").all()  # only runs that landed are compared

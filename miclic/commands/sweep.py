@@ -180,4 +180,15 @@ def _crosscheck_function():
     fn = getattr(cc, "crosscheck_sweep", None)
     if fn is None:
         raise ScenarioError("--crosscheck is not available: sweeps/crosscheck.py has no crosscheck_sweep function")
-    return lambda defn, run, args: fn(defn, run.table, k=args.crosscheck, out_dir=args.out)
+    def run_crosscheck(defn, run, args) -> int:
+        # only runs that landed: a diverged run has no reference value to agree with
+        landed = run.table[run.table["status"] == "ok"]
+        k = min(args.crosscheck, len(landed))
+        if k == 0:
+            print("cross-check skipped: no run of the sweep landed (status 'ok')")
+            return 1
+        if k < args.crosscheck:
+            print(f"cross-check on {k} points: only {k} runs landed")
+        return fn(defn, landed, k=k, out_dir=args.out)
+
+    return run_crosscheck
