@@ -12,7 +12,11 @@ Events (MODEL.md section 5): thrust breakpoints are substep boundaries; a deploy
 the end of a (sub)step is located by three secant re-integrations from the saved start of the
 step, the segment is added there, and the rest of the grid step is integrated.
 
-Every simulation's data is one row of the packed arrays described in `layout.py`.
+Every simulation's data is one row of the packed arrays described in `layout.py`. The
+per-segment arrays `scr` and `seg` are flat (index (b * rows + i) * N_SCR + column): Taichi reloads
+an ndarray's data pointer and shape after every store through it, so a 3-D index costs several
+loads and multiplies per access while a flat one costs an add (measured: about 20 % fewer
+instructions per segment-stage, and faster).
 """
 
 
@@ -79,19 +83,19 @@ def func_next_breakpoint(thr: ti.template(), b, npts, t, tol):
 
 
 @ti.func
-def func_seg_state(b, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
+def func_seg_state(b, rows, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
     """From segment i's stage angle (as c = cos, s = sin) and rate and its input point (position m,
     velocity m/s): store cos/sin, the output point, the centroid load (gravity + aero) and the point
     load at the output (ground; pull-out or arrest at the tail). Returns the output point [x, y, vx, vy].
     The output point is stored only if keep_points (step-start states, read by the diagnostics)."""
     l = info_f[b, LSEG]
-    om = scr[b, i, OM]
+    om = scr[(b * rows + i) * N_SCR + OM]
     ox = px + l * c
     oy = py + l * s
     ovx = vx - l * om * s
     ovy = vy + l * om * c
-    m = seg[b, i, SEG_MASS]
-    d = seg[b, i, SEG_DIAM]
+    m = seg[(b * rows + i) * N_SEG + SEG_MASS]
+    d = seg[(b * rows + i) * N_SEG + SEG_DIAM]
     rho = info_f[b, RHO]
     # cross-flow aerodynamics at the centroid, on the air-relative velocity
     cvx = 0.5 * (vx + ovx) - info_f[b, WIND]
@@ -101,8 +105,8 @@ def func_seg_state(b, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.templa
     vny = cvy - vt * s
     qn = -0.5 * rho * info_f[b, CN] * d * l * ti.sqrt(vnx * vnx + vny * vny)
     qt = -0.5 * rho * info_f[b, CT] * PI * d * l * ti.abs(vt)
-    scr[b, i, FX] = qn * vnx + qt * vt * c
-    scr[b, i, FY] = qn * vny + qt * vt * s - m * info_f[b, G]
+    scr[(b * rows + i) * N_SCR + FX] = qn * vnx + qt * vt * c
+    scr[(b * rows + i) * N_SCR + FY] = qn * vny + qt * vt * s - m * info_f[b, G]
     gx = 0.0
     gy = 0.0
     if info_i[b, GROUND_ON] != 0 and oy < 0.0:
@@ -112,21 +116,21 @@ def func_seg_state(b, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.templa
     if i == n - 1:
         ntot = info_i[b, NTOT]
         if n < ntot:  # pull-out resistance of the next segment, on the tail point
-            coef = -info_f[b, BETA] * seg[b, n, SEG_MASS] / l * ti.sqrt(ovx * ovx + ovy * ovy)
+            coef = -info_f[b, BETA] * seg[(b * rows + n) * N_SEG + SEG_MASS] / l * ti.sqrt(ovx * ovx + ovy * ovy)
             gx += coef * ovx
             gy += coef * ovy
         elif info_i[b, ARREST_ON] != 0:
             gx += -info_f[b, KA] * ox - info_f[b, CA] * ovx
             gy += -info_f[b, KA] * oy - info_f[b, CA] * ovy
-    scr[b, i, CS] = c
-    scr[b, i, SN] = s
+    scr[(b * rows + i) * N_SCR + CS] = c
+    scr[(b * rows + i) * N_SCR + SN] = s
     if keep_points:
-        scr[b, i, PX] = ox
-        scr[b, i, PY] = oy
-        scr[b, i, VX] = ovx
-        scr[b, i, VY] = ovy
-    scr[b, i, GX] = gx
-    scr[b, i, GY] = gy
+        scr[(b * rows + i) * N_SCR + PX] = ox
+        scr[(b * rows + i) * N_SCR + PY] = oy
+        scr[(b * rows + i) * N_SCR + VX] = ovx
+        scr[(b * rows + i) * N_SCR + VY] = ovy
+    scr[(b * rows + i) * N_SCR + GX] = gx
+    scr[(b * rows + i) * N_SCR + GY] = gy
     return ti.Vector([ox, oy, ovx, ovy])
 
 
@@ -146,17 +150,17 @@ def func_base_point(b, info_f: ti.template(), info_i: ti.template(), roc: ti.tem
 
 
 @ti.func
-def func_pass_loads(b, n, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
+def func_pass_loads(b, rows, n, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
     """Full forward pass: geometry and loads of every deployed segment for the current stage state."""
     p = func_base_point(b, info_f, info_i, roc)
     for i in range(n):
-        phi = scr[b, i, PHI]
-        p = func_seg_state(b, i, n, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], True, info_f, info_i, seg, scr)
+        phi = scr[(b * rows + i) * N_SCR + PHI]
+        p = func_seg_state(b, rows, i, n, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], True, info_f, info_i, seg, scr)
     return p
 
 
 @ti.func
-def func_pass_riccati(b, n, info_f: ti.template(), seg: ti.template(), scr: ti.template()):
+def func_pass_riccati(b, rows, n, info_f: ti.template(), seg: ti.template(), scr: ti.template()):
     """Backward sweep from the free tail: returns [Kxx, Kxy, Kyy, bx, by] of segment 1."""
     l = info_f[b, LSEG]
     kxx = 0.0
@@ -166,14 +170,14 @@ def func_pass_riccati(b, n, info_f: ti.template(), seg: ti.template(), scr: ti.t
     by = 0.0
     for j in range(n):
         i = n - 1 - j
-        m = seg[b, i, SEG_MASS]
-        c = scr[b, i, CS]
-        s = scr[b, i, SN]
-        om2 = scr[b, i, OM] * scr[b, i, OM]
-        fx = scr[b, i, FX]
-        fy = scr[b, i, FY]
-        bx -= scr[b, i, GX]
-        by -= scr[b, i, GY]
+        m = seg[(b * rows + i) * N_SEG + SEG_MASS]
+        c = scr[(b * rows + i) * N_SCR + CS]
+        s = scr[(b * rows + i) * N_SCR + SN]
+        om2 = scr[(b * rows + i) * N_SCR + OM] * scr[(b * rows + i) * N_SCR + OM]
+        fx = scr[(b * rows + i) * N_SCR + FX]
+        fy = scr[(b * rows + i) * N_SCR + FY]
+        bx -= scr[(b * rows + i) * N_SCR + GX]
+        by -= scr[(b * rows + i) * N_SCR + GY]
         nx = -s
         ny = c
         knx = kxx * nx + kxy * ny
@@ -184,17 +188,17 @@ def func_pass_riccati(b, n, info_f: ti.template(), seg: ti.template(), scr: ti.t
         wy = l * (0.5 * m * ny + kny)
         idn = 1.0 / (m * l * l * INV[3] + l * l * (nx * knx + ny * kny))
         hh = 0.5 * l * ((nx * fx + ny * fy) + 2.0 * om2 * l * (nx * kex + ny * key) - 2.0 * (nx * bx + ny * by)) * idn
-        scr[b, i, WX] = wx
-        scr[b, i, WY] = wy
-        scr[b, i, IDN] = idn
-        scr[b, i, HH] = hh
+        scr[(b * rows + i) * N_SCR + WX] = wx
+        scr[(b * rows + i) * N_SCR + WY] = wy
+        scr[(b * rows + i) * N_SCR + IDN] = idn
+        scr[(b * rows + i) * N_SCR + HH] = hh
         kxx, kxy, kyy = m + kxx - wx * wx * idn, kxy - wx * wy * idn, m + kyy - wy * wy * idn
         bx, by = wx * hh - om2 * l * (0.5 * m * c + kex) + bx - fx, wy * hh - om2 * l * (0.5 * m * s + key) + by - fy
     return ti.Vector([kxx, kxy, kyy, bx, by])
 
 
 @ti.func
-def func_rocket_solve(b, n, tau, kp, kb, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), roc: ti.template()):
+def func_rocket_solve(b, rows, n, tau, kp, kb, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), roc: ti.template()):
     """Rocket loads and the 3x3 solve for (a_R, qdot) given f_1 = K_1 a_B + b_1 (MODEL.md 2, 6).
 
     Returns [ax, ay, qdot, f1x, f1y, aoa rad, thrust N, mass kg, a_Bx, a_By]."""
@@ -236,7 +240,7 @@ def func_rocket_solve(b, n, tau, kp, kb, info_f: ti.template(), info_i: ti.templ
         if n == 0:  # no line yet: the pull-out force acts on the base itself (f_1 = -F_pull)
             bvx = roc[b, RVX] + xcg * q * uy
             bvy = roc[b, RVY] - xcg * q * ux
-            coef = info_f[b, BETA] * seg[b, 0, SEG_MASS] / info_f[b, LSEG] * ti.sqrt(bvx * bvx + bvy * bvy)
+            coef = info_f[b, BETA] * seg[(b * rows + 0) * N_SEG + SEG_MASS] / info_f[b, LSEG] * ti.sqrt(bvx * bvx + bvy * bvy)
             b1x = coef * bvx
             b1y = coef * bvy
         # centripetal part of a_B: x_cg q^2 u; unknown part: a_R - x_cg qdot n_R
@@ -294,7 +298,7 @@ def func_rk4_next(y0, k, acc, s, h):
 
 
 @ti.func
-def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
+def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
     """Forward sweep of stage s: alpha_i and a_O down the chain from a_B, RK4 accumulation, and the
     next stage's geometry and loads. The rocket's next-stage state must already be in roc.
 
@@ -318,26 +322,26 @@ def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i
     energy = 0.0
     g = info_f[b, G]
     for i in range(n):
-        c = scr[b, i, CS]
-        sn = scr[b, i, SN]
-        om = scr[b, i, OM]
-        alpha = -(scr[b, i, WX] * aix + scr[b, i, WY] * aiy) * scr[b, i, IDN] + scr[b, i, HH]
+        c = scr[(b * rows + i) * N_SCR + CS]
+        sn = scr[(b * rows + i) * N_SCR + SN]
+        om = scr[(b * rows + i) * N_SCR + OM]
+        alpha = -(scr[(b * rows + i) * N_SCR + WX] * aix + scr[(b * rows + i) * N_SCR + WY] * aiy) * scr[(b * rows + i) * N_SCR + IDN] + scr[(b * rows + i) * N_SCR + HH]
         aix += -alpha * l * sn - om * om * l * c
         aiy += alpha * l * c - om * om * l * sn
         if s == 0:
-            scr[b, i, PHI0] = scr[b, i, PHI]
-            scr[b, i, OM0] = om
-            scr[b, i, C0] = c
-            scr[b, i, S0] = sn
-            scr[b, i, AP] = om
-            scr[b, i, AO] = alpha
+            scr[(b * rows + i) * N_SCR + PHI0] = scr[(b * rows + i) * N_SCR + PHI]
+            scr[(b * rows + i) * N_SCR + OM0] = om
+            scr[(b * rows + i) * N_SCR + C0] = c
+            scr[(b * rows + i) * N_SCR + S0] = sn
+            scr[(b * rows + i) * N_SCR + AP] = om
+            scr[(b * rows + i) * N_SCR + AO] = alpha
         else:
-            scr[b, i, AP] += w * om
-            scr[b, i, AO] += w * alpha
-        phi0 = scr[b, i, PHI0]
-        phin = phi0 + ck * om + ca * scr[b, i, AP]
-        scr[b, i, PHI] = phin
-        scr[b, i, OM] = scr[b, i, OM0] + ck * alpha + ca * scr[b, i, AO]
+            scr[(b * rows + i) * N_SCR + AP] += w * om
+            scr[(b * rows + i) * N_SCR + AO] += w * alpha
+        phi0 = scr[(b * rows + i) * N_SCR + PHI0]
+        phin = phi0 + ck * om + ca * scr[(b * rows + i) * N_SCR + AP]
+        scr[(b * rows + i) * N_SCR + PHI] = phin
+        scr[(b * rows + i) * N_SCR + OM] = scr[(b * rows + i) * N_SCR + OM0] + ck * alpha + ca * scr[(b * rows + i) * N_SCR + AO]
         # Inside the step the angle moves little from phi0, whose cos/sin are known: rotate
         # instead of calling cos/sin (a third of the cost). The step's end state gets exact
         # cos/sin, so rounding never accumulates across steps.
@@ -347,8 +351,8 @@ def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i
         ad = ti.abs(d)
         if s < 3 and ad <= 0.01:
             d2 = d * d  # series to d^5 / d^6: within an ulp for |d| <= 0.01
-            c0 = scr[b, i, C0]
-            s0 = scr[b, i, S0]
+            c0 = scr[(b * rows + i) * N_SCR + C0]
+            s0 = scr[(b * rows + i) * N_SCR + S0]
             # multiplications by reciprocals: without fast-math a division by a constant stays a division
             sd = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20]))
             cd = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30]))
@@ -356,19 +360,19 @@ def func_pass_forward(b, n, s, h, want_energy, ab, info_f: ti.template(), info_i
             snn = s0 * cd + c0 * sd
         elif s < 3 and ad <= 0.2:
             r = func_sincos_small(d)
-            c0 = scr[b, i, C0]
-            s0 = scr[b, i, S0]
+            c0 = scr[(b * rows + i) * N_SCR + C0]
+            s0 = scr[(b * rows + i) * N_SCR + S0]
             cn = c0 * r[1] - s0 * r[0]
             snn = s0 * r[1] + c0 * r[0]
         else:
             cn = ti.cos(phin)
             snn = ti.sin(phin)
-        q = func_seg_state(b, i, n, cn, snn, p[0], p[1], p[2], p[3], s == 3, info_f, info_i, seg, scr)
+        q = func_seg_state(b, rows, i, n, cn, snn, p[0], p[1], p[2], p[3], s == 3, info_f, info_i, seg, scr)
         if want_energy:
-            m = seg[b, i, SEG_MASS]
+            m = seg[(b * rows + i) * N_SEG + SEG_MASS]
             vcx = 0.5 * (p[2] + q[2])
             vcy = 0.5 * (p[3] + q[3])
-            omn = scr[b, i, OM]
+            omn = scr[(b * rows + i) * N_SCR + OM]
             energy += 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * omn * omn + m * g * 0.5 * (p[1] + q[1])
         p = q
     return ti.Vector([aix, aiy, p[0], p[1], energy])
@@ -391,30 +395,30 @@ def func_rocket_advance(b, s, h, acc, roc: ti.template()):
 
 
 @ti.func
-def func_restart(b, n, scr: ti.template(), roc: ti.template()):
+def func_restart(b, rows, n, scr: ti.template(), roc: ti.template()):
     """Back to the saved start of the step (for a secant re-integration)."""
     for i in range(n):
-        scr[b, i, PHI] = scr[b, i, PHI0]
-        scr[b, i, OM] = scr[b, i, OM0]
+        scr[(b * rows + i) * N_SCR + PHI] = scr[(b * rows + i) * N_SCR + PHI0]
+        scr[(b * rows + i) * N_SCR + OM] = scr[(b * rows + i) * N_SCR + OM0]
     for j in ti.static(range(6)):
         roc[b, RX + j] = roc[b, RX0 + j]
 
 
 @ti.func
-def func_snapshot(b, n, which, slot, info_f: ti.template(), info_i: ti.template(), roc: ti.template(), scr: ti.template(), snap: ti.template()):
+def func_snapshot(b, rows, n, which, slot, info_f: ti.template(), info_i: ti.template(), roc: ti.template(), scr: ti.template(), snap: ti.template()):
     """Line shape (B, then every output point) of the current stage state, m."""
     p = func_base_point(b, info_f, info_i, roc)
     for j in ti.static(range(4)):
         snap[slot, which, 0, j] = p[j]
     for i in range(n):
-        snap[slot, which, i + 1, 0] = scr[b, i, PX]
-        snap[slot, which, i + 1, 1] = scr[b, i, PY]
-        snap[slot, which, i + 1, 2] = scr[b, i, VX]
-        snap[slot, which, i + 1, 3] = scr[b, i, VY]
+        snap[slot, which, i + 1, 0] = scr[(b * rows + i) * N_SCR + PX]
+        snap[slot, which, i + 1, 1] = scr[(b * rows + i) * N_SCR + PY]
+        snap[slot, which, i + 1, 2] = scr[(b * rows + i) * N_SCR + VX]
+        snap[slot, which, i + 1, 3] = scr[(b * rows + i) * N_SCR + VY]
 
 
 @ti.func
-def func_balance(b, n, m_rocket, j_rocket, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
+def func_balance(b, rows, n, m_rocket, j_rocket, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
     """Total momentum [px, py] kg m/s and energy J (kinetic + potential, y = 0 datum) of the
     rocket and the deployed line, from the current stage state and its loads pass."""
     g = info_f[b, G]
@@ -430,18 +434,18 @@ def func_balance(b, n, m_rocket, j_rocket, info_f: ti.template(), info_i: ti.tem
         e = 0.5 * m_rocket * (vx * vx + vy * vy) + 0.5 * j_rocket * roc[b, RQ] ** 2 + m_rocket * g * roc[b, RY]
     p = func_base_point(b, info_f, info_i, roc)
     for i in range(n):
-        m = seg[b, i, SEG_MASS]
-        vcx = 0.5 * (p[2] + scr[b, i, VX])
-        vcy = 0.5 * (p[3] + scr[b, i, VY])
+        m = seg[(b * rows + i) * N_SEG + SEG_MASS]
+        vcx = 0.5 * (p[2] + scr[(b * rows + i) * N_SCR + VX])
+        vcy = 0.5 * (p[3] + scr[(b * rows + i) * N_SCR + VY])
         px += m * vcx
         py += m * vcy
-        e += 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * scr[b, i, OM] ** 2 + m * g * 0.5 * (p[1] + scr[b, i, PY])
-        p = ti.Vector([scr[b, i, PX], scr[b, i, PY], scr[b, i, VX], scr[b, i, VY]])
+        e += 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * scr[(b * rows + i) * N_SCR + OM] ** 2 + m * g * 0.5 * (p[1] + scr[(b * rows + i) * N_SCR + PY])
+        p = ti.Vector([scr[(b * rows + i) * N_SCR + PX], scr[(b * rows + i) * N_SCR + PY], scr[(b * rows + i) * N_SCR + VX], scr[(b * rows + i) * N_SCR + VY]])
     return ti.Vector([px, py, e])
 
 
 @ti.func
-def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), phi_idx: ti.template(), scr: ti.template(), roc: ti.template(), out: ti.template(), hist: ti.template(), snap: ti.template()):
+def func_simulate(b, rows, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), phi_idx: ti.template(), scr: ti.template(), roc: ti.template(), out: ti.template(), hist: ti.template(), snap: ti.template()):
     kind = info_i[b, KIND]
     ntot = info_i[b, NTOT]
     npts = info_i[b, NPTS]
@@ -457,7 +461,7 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
     n = 0
     for i in range(ntot):
         for j in ti.static(range(N_SCR)):
-            scr[b, i, j] = 0.0
+            scr[(b * rows + i) * N_SCR + j] = 0.0
     for j in ti.static(range(N_ROC)):
         roc[b, j] = 0.0
     if kind == KIND_PINNED:
@@ -507,7 +511,7 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
     if want_energy:
         mtot = 0.0
         for i in range(ntot):
-            mtot += seg[b, i, SEG_MASS]
+            mtot += seg[(b * rows + i) * N_SEG + SEG_MASS]
         wdenom = mtot * info_f[b, G] * ntot * l
 
     while True:
@@ -529,19 +533,19 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
             elif s == 3:
                 tau = t + h
             if valid == 0:
-                pl = func_pass_loads(b, n, info_f, info_i, seg, scr, roc)
+                pl = func_pass_loads(b, rows, n, info_f, info_i, seg, scr, roc)
                 if want_energy and s == 0 and t == 0.0:
                     e0 = 0.0
                     pin = ti.Vector([0.0, 0.0, 0.0, 0.0])
                     for i in range(n):
-                        m = seg[b, i, SEG_MASS]
-                        e0 += m * info_f[b, G] * 0.5 * (pin[1] + scr[b, i, PY])
-                        pin = ti.Vector([scr[b, i, PX], scr[b, i, PY], 0.0, 0.0])
+                        m = seg[(b * rows + i) * N_SEG + SEG_MASS]
+                        e0 += m * info_f[b, G] * 0.5 * (pin[1] + scr[(b * rows + i) * N_SCR + PY])
+                        pin = ti.Vector([scr[(b * rows + i) * N_SCR + PX], scr[(b * rows + i) * N_SCR + PY], 0.0, 0.0])
                     out[b, O_E0] = e0
                 valid = 1
-            kb = func_pass_riccati(b, n, info_f, seg, scr)
+            kb = func_pass_riccati(b, rows, n, info_f, seg, scr)
             out[b, O_SEGSTAGES] += n
-            rs = func_rocket_solve(b, n, tau, kp, kb, info_f, info_i, seg, thr, roc)
+            rs = func_rocket_solve(b, rows, n, tau, kp, kb, info_f, info_i, seg, thr, roc)
             ab = ti.Vector([rs[8], rs[9]])
             hrow = -1
             if s == 0:
@@ -553,19 +557,19 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
                 if rs[6] > 0.0 and ti.abs(rs[5]) > out[b, O_AOA_MAX]:
                     out[b, O_AOA_MAX] = ti.abs(rs[5])
                 if n == ntot and n > 0 and info_i[b, ARREST_ON] != 0:
-                    ax_ = -info_f[b, KA] * scr[b, n - 1, PX] - info_f[b, CA] * scr[b, n - 1, VX]
-                    ay_ = -info_f[b, KA] * scr[b, n - 1, PY] - info_f[b, CA] * scr[b, n - 1, VY]
+                    ax_ = -info_f[b, KA] * scr[(b * rows + n - 1) * N_SCR + PX] - info_f[b, CA] * scr[(b * rows + n - 1) * N_SCR + VX]
+                    ay_ = -info_f[b, KA] * scr[(b * rows + n - 1) * N_SCR + PY] - info_f[b, CA] * scr[(b * rows + n - 1) * N_SCR + VY]
                     fa = ti.sqrt(ax_ * ax_ + ay_ * ay_)
                     if fa > out[b, O_ARREST_MAX]:
                         out[b, O_ARREST_MAX] = fa
                 if kind == KIND_MICLIC and t >= info_f[b, TBURN] - tol and func_is_bad(out[b, O_SEG_BURN]):
                     out[b, O_SEG_BURN] = n
                     if slot >= 0:
-                        func_snapshot(b, n, SNAP_BURNOUT, slot, info_f, info_i, roc, scr, snap)
+                        func_snapshot(b, rows, n, SNAP_BURNOUT, slot, info_f, info_i, roc, scr, snap)
                 if snap_full_pending != 0:
                     snap_full_pending = 0
                     if slot >= 0:
-                        func_snapshot(b, n, SNAP_FULL, slot, info_f, info_i, roc, scr, snap)
+                        func_snapshot(b, rows, n, SNAP_FULL, slot, info_f, info_i, roc, scr, snap)
                 if slot >= 0 and (done != 0 or (mode == 0 and at_grid != 0 and k % every == 0 and k != last_hist)):
                     last_hist = k
                     row = int(out[b, O_NHIST])
@@ -576,8 +580,8 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
                         tx = bp[0]
                         ty = bp[1]
                         if n > 0:
-                            tx = scr[b, n - 1, PX]
-                            ty = scr[b, n - 1, PY]
+                            tx = scr[(b * rows + n - 1) * N_SCR + PX]
+                            ty = scr[(b * rows + n - 1) * N_SCR + PY]
                         hist[slot, row, H_T] = t
                         hist[slot, row, H_X] = roc[b, RX]
                         hist[slot, row, H_Y] = roc[b, RY]
@@ -595,15 +599,15 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
                         if kind == KIND_MICLIC:
                             burned = (info_f[b, M0] - rs[7]) / info_f[b, MPROP]
                             jr = info_f[b, J0] + burned * (info_f[b, JB] - info_f[b, J0])
-                        bal = func_balance(b, n, rs[7], jr, info_f, info_i, seg, scr, roc)
+                        bal = func_balance(b, rows, n, rs[7], jr, info_f, info_i, seg, scr, roc)
                         hist[slot, row, H_PX] = bal[0]
                         hist[slot, row, H_PY] = bal[1]
                         hist[slot, row, H_ENERGY] = bal[2]
                         for j in range(info_i[b, NPHI]):
-                            hist[slot, row, N_HIST_FIXED + j] = scr[b, phi_idx[b, j], PHI]
+                            hist[slot, row, N_HIST_FIXED + j] = scr[(b * rows + phi_idx[b, j]) * N_SCR + PHI]
             if kind == KIND_MICLIC:
                 func_rocket_advance(b, s, h, ti.Vector([rs[0], rs[1], rs[2]]), roc)
-            fw = func_pass_forward(b, n, s, h, want_energy and s == 3, ab, info_f, info_i, seg, scr, roc)
+            fw = func_pass_forward(b, rows, n, s, h, want_energy and s == 3, ab, info_f, info_i, seg, scr, roc)
             if s == 0:
                 if n < ntot:
                     acc = ti.sqrt(fw[0] * fw[0] + fw[1] * fw[1])
@@ -648,7 +652,7 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
                 if not (hn > 1e-6 * hfull):
                     hn = hfull
             h = hn
-            func_restart(b, n, scr, roc)
+            func_restart(b, rows, n, scr, roc)
             valid = 0
             continue
 
@@ -663,11 +667,11 @@ def func_simulate(b, info_f: ti.template(), info_i: ti.template(), seg: ti.templ
         gstart = g
         if deploy != 0:
             # new segment at the tail, pointing from the tail to P, moving with the tail
-            scr[b, n, PHI] = ti.atan2(-fw[3], -fw[2])
-            scr[b, n, OM] = 0.0
-            scr[b, n, PHI0] = scr[b, n, PHI]
-            scr[b, n, OM0] = 0.0
-            gstart = ti.sqrt((fw[2] + l * ti.cos(scr[b, n, PHI])) ** 2 + (fw[3] + l * ti.sin(scr[b, n, PHI])) ** 2) - l
+            scr[(b * rows + n) * N_SCR + PHI] = ti.atan2(-fw[3], -fw[2])
+            scr[(b * rows + n) * N_SCR + OM] = 0.0
+            scr[(b * rows + n) * N_SCR + PHI0] = scr[(b * rows + n) * N_SCR + PHI]
+            scr[(b * rows + n) * N_SCR + OM0] = 0.0
+            gstart = ti.sqrt((fw[2] + l * ti.cos(scr[(b * rows + n) * N_SCR + PHI])) ** 2 + (fw[3] + l * ti.sin(scr[(b * rows + n) * N_SCR + PHI])) ** 2) - l
             n += 1
             valid = 0
             if n == ntot:
@@ -714,12 +718,12 @@ def make_kernel(block_dim: int):
 
     @ti.kernel
     def kernel_run(info_f: ti.types.ndarray(dtype=ti.f64, ndim=2), info_i: ti.types.ndarray(dtype=ti.i32, ndim=2),
-                   seg: ti.types.ndarray(dtype=ti.f64, ndim=3), thr: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                   phi_idx: ti.types.ndarray(dtype=ti.i32, ndim=2), scr: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                   seg: ti.types.ndarray(dtype=ti.f64, ndim=1), thr: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                   phi_idx: ti.types.ndarray(dtype=ti.i32, ndim=2), scr: ti.types.ndarray(dtype=ti.f64, ndim=1),
                    roc: ti.types.ndarray(dtype=ti.f64, ndim=2), out: ti.types.ndarray(dtype=ti.f64, ndim=2),
                    hist: ti.types.ndarray(dtype=ti.f64, ndim=3), snap: ti.types.ndarray(dtype=ti.f64, ndim=4)):
         ti.loop_config(block_dim=block_dim)
         for b in range(info_f.shape[0]):
-            func_simulate(b, info_f, info_i, seg, thr, phi_idx, scr, roc, out, hist, snap)
+            func_simulate(b, info_i[b, NROWS], info_f, info_i, seg, thr, phi_idx, scr, roc, out, hist, snap)
 
     return kernel_run

@@ -11,11 +11,12 @@ column], so one simulation's chain is one contiguous block (measured 6-7x faster
 N_INFO_F = 32
 
 # info_i[b, :] -- int32 parameters
-(NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI) = range(8)
-N_INFO_I = 8
+(NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI,
+ NROWS) = range(9)  # NROWS: rows per simulation in the flat per-segment arrays (N_max + 1)
+N_INFO_I = 9
 KIND_MICLIC, KIND_PINNED = 0, 1
 
-# seg[b, i, :] -- per-segment constants
+# seg[b, i, :] -- per-segment constants (flat in the kernel: seg[(b * rows + i) * N_SEG + column])
 SEG_MASS, SEG_DIAM = range(2)
 N_SEG = 2
 
@@ -23,7 +24,7 @@ N_SEG = 2
 TP_T, TP_F, TP_I = range(3)
 N_TP = 3
 
-# scr[b, i, :] -- per-segment working state
+# scr[b, i, :] -- per-segment working state (flat in the kernel, like seg)
 (PHI0, OM0,     # state at the start of the (sub)step: angle rad, rate rad/s
  PHI, OM,       # state of the current RK4 stage
  AP, AO,        # RK4 accumulators: sum of w_s * dphi/dt, w_s * domega/dt

@@ -29,8 +29,9 @@ class Packed:
     history_of: list[int]  # simulation index of each history slot
 
     def kernel_args(self):
-        return (self.info_f, self.info_i, self.seg, self.thr, self.phi_idx, self.scr, self.roc, self.out,
-                self.hist, self.snap)
+        # the per-segment arrays go in flat (views: the kernel writes into self.scr)
+        return (self.info_f, self.info_i, self.seg.reshape(-1), self.thr, self.phi_idx, self.scr.reshape(-1),
+                self.roc, self.out, self.hist, self.snap)
 
 
 def history_samples(sc: Scenario) -> int:
@@ -74,6 +75,7 @@ def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
         i[L.HSLOT] = slot_of.get(b, -1)
         i[L.HEVERY] = sc.outputs.history_every
         i[L.NPHI] = len(sc.outputs.phi_segments)
+        i[L.NROWS] = nmax + 1
         lam, dia = ln.segment_properties()
         n = len(lam)
         seg[b, :n, L.SEG_MASS] = np.asarray(lam) * ln.segment_length
