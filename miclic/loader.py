@@ -179,9 +179,11 @@ def parse_assignments(items: list[str]) -> dict[str, Any]:
 def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any], base_dir: Path | None = None) -> Scenario:
     """Apply {dotted key: value} overrides; each one is validated as the TOML value would be.
 
-    Checks that span tables (a history segment beyond the line's end, say) run once, after all
-    overrides, so their order does not matter."""
+    All keys of one table are applied in a single replace, and checks that span tables (a history
+    segment beyond the line's end, say) run once at the end, so the order of the keys never
+    matters (rocket.mass=14 with rocket.propellant_mass=10 works either way round)."""
     parts = {f.name: getattr(scenario, f.name) for f in dataclasses.fields(scenario)}
+    tree: dict = {}
     for key, value in overrides.items():
         tokens = parse_key(key)
         head = tokens[0]
@@ -189,14 +191,19 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any], base_dir: 
             if len(tokens) != 2 or tokens[1] not in THRUST_KEYS:
                 raise ScenarioError(f"{key} = {value!r} is invalid: thrust overrides are thrust.case, thrust.table or thrust.eng")
             parts["thrust"] = thrust_from_spec({tokens[1]: value}, base_dir)
-        elif head not in parts or not isinstance(head, str):
+            continue
+        if head not in parts:
             raise ScenarioError(f"{key} = {value!r} is invalid: unknown key {head!r}; allowed keys are {', '.join(parts)}")
-        elif len(tokens) == 1:
-            if dataclasses.is_dataclass(parts[head]):
-                raise ScenarioError(f"{key} = {value!r} is invalid: {head} is a table; set one of its keys ({head}.KEY=VALUE)")
-            parts[head] = value
-        else:
-            parts[head] = _set(parts[head], tokens[1:], value, key)
+        if len(tokens) == 1 and dataclasses.is_dataclass(parts[head]):
+            raise ScenarioError(f"{key} = {value!r} is invalid: {head} is a table; set one of its keys ({head}.KEY=VALUE)")
+        node = tree
+        for tok in tokens[:-1]:
+            node = node.setdefault(tok, {})
+            if not isinstance(node, dict):
+                raise ScenarioError(f"{key} = {value!r} is invalid: {tok!r} is set as a value by another override")
+        node[tokens[-1]] = _Leaf(value, key)
+    for head, sub in tree.items():
+        parts[head] = sub.value if isinstance(sub, _Leaf) else _apply(parts[head], sub, head)
     return Scenario(**parts)
 
 
@@ -205,31 +212,44 @@ def set_value(scenario: Scenario, key: str, value: Any, base_dir: Path | None = 
     return apply_overrides(scenario, {key: value}, base_dir)
 
 
-def _set(obj: Any, tokens: list, value: Any, key: str):
-    head, rest = tokens[0], tokens[1:]
+@dataclasses.dataclass(frozen=True)
+class _Leaf:
+    value: Any
+    key: str
+
+
+def _apply(obj: Any, tree: dict, path: str):
+    """obj with every change of `tree` ({field or index: subtree or _Leaf}) in one replace per level."""
     if isinstance(obj, tuple):
-        if not isinstance(head, int) or head >= len(obj):
-            raise ScenarioError(f"{key} = {value!r} is invalid: index {head!r} must be between 0 and {len(obj) - 1}")
-        if not rest:
-            new = value
-        else:
-            new = _set(obj[head], rest, value, key)
-        return obj[:head] + (new,) + obj[head + 1:]
-    if not dataclasses.is_dataclass(obj) or not isinstance(head, str):
-        raise ScenarioError(f"{key} = {value!r} is invalid: {head!r} does not name a field here")
+        items = list(obj)
+        for idx, sub in tree.items():
+            if not isinstance(idx, int) or not 0 <= idx < len(obj):
+                leaf = _first_leaf(sub)
+                raise ScenarioError(f"{leaf.key} = {leaf.value!r} is invalid: index {idx!r} must be between 0 and {len(obj) - 1}")
+            items[idx] = sub.value if isinstance(sub, _Leaf) else _apply(obj[idx], sub, f"{path}[{idx}]")
+        return tuple(items)
+    if not dataclasses.is_dataclass(obj):
+        leaf = _first_leaf(tree)
+        raise ScenarioError(f"{leaf.key} = {leaf.value!r} is invalid: {path} is a value, not a table")
     names = [f.name for f in dataclasses.fields(obj)]
-    if head not in names:
-        raise ScenarioError(f"{key} = {value!r} is invalid: unknown key {head!r}; allowed keys are {', '.join(names)}")
-    current = getattr(obj, head)
-    if rest:
-        new = _set(current, rest, value, key)
-    elif isinstance(current, tuple) and isinstance(value, list):
-        new = tuple(value)
-    else:
-        new = value
+    changes = {}
+    for name, sub in tree.items():
+        if name not in names:
+            leaf = _first_leaf(sub)
+            raise ScenarioError(f"{leaf.key} = {leaf.value!r} is invalid: unknown key {name!r}; allowed keys are {', '.join(names)}")
+        current = getattr(obj, name)
+        if isinstance(sub, _Leaf):
+            changes[name] = tuple(sub.value) if isinstance(current, tuple) and isinstance(sub.value, list) else sub.value
+        else:
+            changes[name] = _apply(current, sub, f"{path}.{name}")
     try:
-        return dataclasses.replace(obj, **{head: new})
+        return dataclasses.replace(obj, **changes)
     except ScenarioError as exc:
-        raise ScenarioError(str(exc).replace("line.sections[]", key.rsplit(".", 1)[0])) from None
+        raise ScenarioError(str(exc).replace("line.sections[]", path)) from None
     except TypeError as exc:
-        raise ScenarioError(f"{key} = {value!r} is invalid: {exc}") from None
+        leaf = _first_leaf(tree)
+        raise ScenarioError(f"{leaf.key} = {leaf.value!r} is invalid: {exc}") from None
+
+
+def _first_leaf(node) -> _Leaf:
+    return node if isinstance(node, _Leaf) else _first_leaf(next(iter(node.values())))

@@ -106,23 +106,18 @@ def build_scenarios(defn: SweepDefinition, table: pd.DataFrame, base: Scenario |
 
 
 def _build_at_once(defn: SweepDefinition, base: Scenario, row: tuple, sim_id) -> Scenario:
-    """The point from the base in one apply_overrides call (checks across tables run once at the
-    end); as apply_overrides still checks a table after each of its keys, the keys are also tried
-    in reverse order (rocket.propellant_mass before rocket.mass)."""
-    items = [(a.key, v) for a, v in zip(defn.axes, row) if not a.is_thrust]
-    first_error = None
-    for order in (items, items[::-1]):
-        try:
-            scenario = apply_overrides(base, dict(order), defn.base_dir)
-        except ScenarioError as exc:
-            first_error = first_error or exc
-            continue
-        for axis, value in zip(defn.axes, row):
-            if axis.is_thrust:
-                scenario = axis.apply(scenario, value)
-        return scenario
-    shown = ", ".join(f"{a.key}={v!r}" for a, v in zip(defn.axes, row))
-    raise ScenarioError(f"sweep point sim_id={sim_id} ({shown}) is invalid: {first_error}") from None
+    """The point from the base in one apply_overrides call (which applies a table's keys together
+    and checks across tables once, so key order never matters)."""
+    items = {a.key: v for a, v in zip(defn.axes, row) if not a.is_thrust}
+    try:
+        scenario = apply_overrides(base, items, defn.base_dir)
+    except ScenarioError as exc:
+        shown = ", ".join(f"{a.key}={v!r}" for a, v in zip(defn.axes, row))
+        raise ScenarioError(f"sweep point sim_id={sim_id} ({shown}) is invalid: {exc}") from None
+    for axis, value in zip(defn.axes, row):
+        if axis.is_thrust:
+            scenario = axis.apply(scenario, value)
+    return scenario
 
 
 def validate_points(defn: SweepDefinition, table: pd.DataFrame | None = None, chunk: int = 20_000) -> int:

@@ -142,3 +142,13 @@ def test_isa_density():
     env = miclic.Environment(atmosphere="isa")
     assert env.density == pytest.approx(1.225, rel=1e-3)
     assert miclic.Environment(atmosphere="isa", launch_altitude=1000.0).density == pytest.approx(1.112, rel=2e-3)
+
+
+def test_override_order_within_a_table_does_not_matter():
+    a = miclic.load_scenario("paper_2019", {"rocket.mass": 14.0, "rocket.propellant_mass": 10.0})
+    b = miclic.load_scenario("paper_2019", {"rocket.propellant_mass": 10.0, "rocket.mass": 14.0})
+    assert a == b and a.rocket.mass == 14.0
+    with pytest.raises(ScenarioError, match="rocket.propellant_mass = 20.0 is invalid: must be < rocket.mass"):
+        miclic.load_scenario("paper_2019", {"rocket.mass": 14.0, "rocket.propellant_mass": 20.0})
+    with pytest.raises(ScenarioError, match="index 5 must be between 0 and 1"):
+        miclic.load_scenario("paper_2019", {"line.sections[5].length": 10.0})
