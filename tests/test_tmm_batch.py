@@ -45,7 +45,9 @@ def test_divergence_is_a_status_and_spares_the_batch(tmm):
     status = list(res.summary["status"])
     assert status == ["ok", "diverged", "ok"]
     row = res.summary.iloc[1]
-    assert np.isnan(row["range_m"]) and row["end_time_s"] > row["full_deployment_time_s"]
+    # a blow-up's peaks are not results: only when and how far it got are kept
+    assert np.isnan(row["range_m"]) and np.isnan(row["peak_tension_N"]) and np.isnan(row["peak_arrest_force_N"])
+    assert row["segments_deployed"] == 150 and row["end_time_s"] > res.summary.iloc[0]["full_deployment_time_s"]
     alone = tmm.simulate_batch([paper(4)]).summary
     assert alone.iloc[0]["range_m"] == res.summary.iloc[2]["range_m"]
 

@@ -103,16 +103,21 @@ def simulate(scenario: Scenario, history: bool = True, arch: str | None = None) 
 
 def _summary(scenarios, out: np.ndarray) -> pd.DataFrame:
     data = {"status": [L.STATUS_NAMES.get(int(s), "diverged") for s in out[:, L.O_STATUS]]}
+    # A diverged run's peaks and event values may hold the blow-up itself (1e130 N): keep only
+    # when and how far it got.
+    diverged = np.array([s == "diverged" for s in data["status"]])
     for key, col in _OUT_COLUMNS.items():
         data[key] = out[:, col].copy()
+        if key not in ("end_time_s", "segments_deployed"):
+            data[key][diverged] = np.nan
     data["burnout_time_s"] = [np.nan if sc.kind == "pinned_chain" else sc.thrust.burnout_time_s for sc in scenarios]
-    for key in ("segments_at_burnout", "segments_deployed"):
-        data[key] = pd.array(np.where(np.isnan(data[key]), -1, data[key]).astype(int)).astype("Int64")
-        data[key][data[key] < 0] = pd.NA
     data["max_abs_aoa_powered_deg"] = np.degrees(data["max_abs_aoa_powered_deg"])
     pinned = np.array([sc.kind == "pinned_chain" for sc in scenarios])
     for key in ("max_abs_aoa_powered_deg", "peak_tail_acceleration_mps2"):  # no rocket, no pull-out
-        data[key] = np.where(pinned, np.nan, data[key])
+        data[key][pinned] = np.nan
+    for key in ("segments_at_burnout", "segments_deployed"):  # counts: nullable integers
+        data[key] = pd.array(np.where(np.isnan(data[key]), -1, data[key]).astype(int)).astype("Int64")
+        data[key][data[key] < 0] = pd.NA
     df = pd.DataFrame(data)
     return df[list(SUMMARY_KEYS)]
 
