@@ -27,24 +27,38 @@ SECTION_TYPES = {
 THRUST_KEYS = ("case", "table", "eng")
 
 
+def shipped(prefix: str = "") -> list[str]:
+    """Names of the TOML files shipped in miclic/scenarios (without .toml): scenarios when prefix
+    is "" (everything but the sweep files), sweeps when prefix is "sweep_"."""
+    root = resources.files("miclic") / "scenarios"
+    names = [p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml")]
+    return sorted(n for n in names if (n.startswith(prefix) if prefix else not n.startswith("sweep_")))
+
+
 def shipped_scenarios() -> list[str]:
     """Names of the scenarios shipped in miclic/scenarios (without .toml)."""
-    root = resources.files("miclic") / "scenarios"
-    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml") and not p.name.startswith("sweep"))
+    return shipped()
 
 
-def resolve_scenario_path(name_or_path: str | Path) -> Path:
-    """A shipped scenario name ('paper_2019') or a path to a TOML file."""
+def resolve_toml(name_or_path: str | Path, what: str = "scenario", prefix: str = "") -> Path:
+    """A path to a TOML file, or the name of one shipped in miclic/scenarios (also without the
+    prefix, e.g. 'default' for 'sweep_default'). `what` names the input in the error."""
     text = str(name_or_path)
     path = Path(text)
     if path.suffix == ".toml" or path.exists():
         if not path.is_file():
-            raise ScenarioError(f"scenario = '{text}' is invalid: no such file")
+            raise ScenarioError(f"{what} = '{text}' is invalid: no such file")
         return path
-    shipped = resources.files("miclic") / "scenarios" / f"{text}.toml"
-    if shipped.is_file():
-        return Path(str(shipped))
-    raise ScenarioError(f"scenario = '{text}' is invalid: must be a TOML file or one of {', '.join(shipped_scenarios())}")
+    root = resources.files("miclic") / "scenarios"
+    for cand in dict.fromkeys((f"{text}.toml", f"{prefix}{text}.toml")):
+        if (root / cand).is_file():
+            return Path(str(root / cand))
+    raise ScenarioError(f"{what} = '{text}' is invalid: must be a {what} TOML file or one of {', '.join(shipped(prefix))}")
+
+
+def resolve_scenario_path(name_or_path: str | Path) -> Path:
+    """A shipped scenario name ('paper_2019') or a path to a TOML file."""
+    return resolve_toml(name_or_path, "scenario")
 
 
 def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scenario:

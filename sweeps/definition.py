@@ -46,13 +46,13 @@ import json
 import math
 import tomllib
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Any, Mapping
 
 import miclic
 from miclic import ScenarioError, Scenario
-from miclic.loader import apply_overrides, parse_key, resolve_scenario_path, set_value, thrust_from_spec
+from miclic.loader import (apply_overrides, parse_key, resolve_scenario_path, resolve_toml, set_value, shipped,
+                           thrust_from_spec)
 from miclic.thrust import ThrustCurve
 
 TOP_KEYS = ("name", "description", "base", "set", "design", "axes", "run", "envelope")
@@ -209,23 +209,12 @@ def _jsonable(v):
 # -- loading ----------------------------------------------------------------------------------
 
 def shipped_sweeps() -> list[str]:
-    root = resources.files("miclic") / "scenarios"
-    return sorted(p.name[:-5] for p in root.iterdir() if p.name.startswith("sweep_") and p.name.endswith(".toml"))
+    return shipped("sweep_")
 
 
 def resolve_sweep_path(name_or_path: str | Path) -> Path:
     """A shipped sweep ('sweep_default' or 'default') or a path to a sweep TOML file."""
-    text = str(name_or_path)
-    path = Path(text)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise ScenarioError(f"sweep = '{text}' is invalid: no such file")
-        return path
-    root = resources.files("miclic") / "scenarios"
-    for cand in (f"{text}.toml", f"sweep_{text}.toml"):
-        if (root / cand).is_file():
-            return Path(str(root / cand))
-    raise ScenarioError(f"sweep = '{text}' is invalid: must be a sweep TOML file or one of {', '.join(shipped_sweeps())}")
+    return resolve_toml(name_or_path, "sweep", "sweep_")
 
 
 def load_sweep(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> SweepDefinition:

@@ -94,7 +94,7 @@ def test_unknown_toml_keys_and_tables(tmp_path):
     bad.write_text('[rocket\nmass = 60.0\n')
     with pytest.raises(ScenarioError, match="not valid TOML"):
         miclic.load_scenario(bad)
-    with pytest.raises(ScenarioError, match="must be a TOML file or one of"):
+    with pytest.raises(ScenarioError, match="TOML file or one of paper_2019"):
         miclic.load_scenario("no_such_scenario")
 
 
