@@ -710,11 +710,13 @@ def func_simulate(b, rows, info_f: ti.template(), info_i: ti.template(), seg: ti
     out[b, O_NSTEPS] = k
 
 
-def make_kernel(block_dim: int):
-    """The batch kernel, with the outer loop's block size fixed at compile time.
+def make_kernel(block_dim: int, pad: int):
+    """The batch kernel: simulation b runs in iteration b * pad of the outer parallel loop.
 
-    On the CPU a small block (1) spreads even a small batch over every thread; Taichi's default
-    hands each thread a chunk of at least 512 iterations."""
+    Taichi 1.7's CPU backend hands its threads chunks of at least 512 iterations of a parallel
+    loop, whatever `block_dim` says (measured: a 4-iteration loop runs on one thread), so on the
+    CPU pad = 512 makes every chunk one simulation and a batch of 2 already uses 2 threads; the
+    other iterations do nothing. On a GPU pad = 1: one thread per simulation."""
 
     @ti.kernel
     def kernel_run(info_f: ti.types.ndarray(dtype=ti.f64, ndim=2), info_i: ti.types.ndarray(dtype=ti.i32, ndim=2),
@@ -723,7 +725,9 @@ def make_kernel(block_dim: int):
                    roc: ti.types.ndarray(dtype=ti.f64, ndim=2), out: ti.types.ndarray(dtype=ti.f64, ndim=2),
                    hist: ti.types.ndarray(dtype=ti.f64, ndim=3), snap: ti.types.ndarray(dtype=ti.f64, ndim=4)):
         ti.loop_config(block_dim=block_dim)
-        for b in range(info_f.shape[0]):
-            func_simulate(b, info_i[b, NROWS], info_f, info_i, seg, thr, phi_idx, scr, roc, out, hist, snap)
+        for g in range(info_f.shape[0] * pad):
+            if g % pad == 0:
+                b = g // pad
+                func_simulate(b, info_i[b, NROWS], info_f, info_i, seg, thr, phi_idx, scr, roc, out, hist, snap)
 
     return kernel_run

@@ -12,6 +12,7 @@ log = logging.getLogger(__name__)
 
 _state: dict = {"arch": None, "kernel": None, "compile_s": None}
 ARCHS = ("cpu", "cuda")
+CPU_CHUNK = 512  # Taichi's smallest CPU work chunk, in loop iterations (see kernel.make_kernel)
 
 
 def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bool = True) -> str:
@@ -58,7 +59,8 @@ def get_kernel():
     if _state["kernel"] is None:
         from .kernel import make_kernel
 
-        _state["kernel"] = make_kernel(block_dim=1 if _state["arch"] == "cpu" else 64)
+        cpu = _state["arch"] == "cpu"
+        _state["kernel"] = make_kernel(block_dim=1 if cpu else 64, pad=CPU_CHUNK if cpu else 1)
     return _state["kernel"]
 
 
