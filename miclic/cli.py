@@ -2,7 +2,8 @@
 
 Each sub-command lives in `miclic/commands/<name>.py` with `add_arguments(parser)` and
 `main(args) -> int`; solvers are imported only when their command runs. Bad input
-(`ScenarioError`) is printed as one line and exits with status 2, never as a traceback.
+(`ScenarioError`) or an unavailable backend (`UnavailableError`) is printed as one line and
+exits with status 2, never as a traceback.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import importlib
 import logging
 import sys
 
-from .errors import ScenarioError
+from .errors import ScenarioError, UnavailableError
 
 COMMANDS = {
     "run": "run a scenario (one or the four paper cases) and write summary, history and figures",
@@ -59,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(module.main(args) or 0)
-    except ScenarioError as exc:
+    except (ScenarioError, UnavailableError) as exc:
         print(f"miclic {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -13,3 +13,9 @@ def check(condition: bool, field: str, value, allowed: str) -> None:
     """Raise ScenarioError naming `field`, `value` and `allowed` unless `condition` holds."""
     if not condition:
         raise ScenarioError(f"{field} = {value!r} is invalid: must be {allowed}")
+
+
+class UnavailableError(RuntimeError):
+    """Something the user asked for is not available on this machine (a GPU backend, say).
+
+    Like ScenarioError, the CLI prints its message as one line and exits with status 2."""

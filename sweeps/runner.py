@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from miclic import Scenario, ScenarioError
+from miclic.errors import UnavailableError
 from miclic.outputs import SUMMARY_KEYS
 
 from . import storage
@@ -104,6 +105,8 @@ def _solve_guarded(solver: Solver, scenarios: list[Scenario], arch: str) -> tupl
         summary = summary.reset_index(drop=True)
         summary.attrs.update(attrs)
         return summary, [""] * len(scenarios)
+    except UnavailableError:
+        raise  # no GPU, say: the whole sweep cannot run, so stop with the one-line message
     except Exception as exc:  # noqa: BLE001 - recorded as rows below
         if len(scenarios) == 1:
             row = {k: np.nan for k in SUMMARY_KEYS}

@@ -53,6 +53,13 @@ def test_bad_input_is_one_clear_line(tmp_path, args, expect):
     assert "Traceback" not in r.stderr + r.stdout
 
 
+@pytest.mark.skipif(__import__("shutil").which("nvidia-smi") is not None, reason="this machine has a GPU")
+def test_missing_gpu_is_one_clear_line(tmp_path):
+    r = miclic("run", "paper_2019", "--arch", "cuda", "--set", "integration.t_max=0.1", "--out", str(tmp_path))
+    assert r.returncode == 2
+    assert "arch = 'cuda' is unavailable" in r.stderr and "Traceback" not in r.stderr
+
+
 def test_help_lists_every_command():
     r = miclic("--help")
     assert r.returncode == 0

@@ -8,6 +8,8 @@ import io
 import logging
 import time
 
+from miclic.errors import UnavailableError
+
 log = logging.getLogger(__name__)
 
 _state: dict = {"arch": None, "kernel": None, "compile_s": None}
@@ -39,7 +41,7 @@ def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bo
     got = "cuda" if ti.lang.impl.current_cfg().arch == ti.cuda else "cpu"
     if got != arch:
         ti.reset()
-        raise RuntimeError(f"arch = {arch!r} was asked for but Taichi could not start it (no GPU or driver?)")
+        raise UnavailableError(f"arch = {arch!r} is unavailable: Taichi found no CUDA GPU or driver here; use arch = 'cpu'")
     _state["arch"] = arch
     _state["threads"] = cpu_threads or os.cpu_count() or 1
     return arch
