@@ -292,6 +292,3 @@ class Scenario:
     def effective_exhaust_velocity(self) -> float:
         """c_eff = total impulse / propellant mass, m/s (MODEL.md section 2)."""
         return self.thrust.total_impulse_Ns / self.rocket.propellant_mass
-
-    def replace(self, **changes) -> Scenario:
-        return dataclasses.replace(self, **changes)

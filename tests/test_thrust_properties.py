@@ -21,7 +21,7 @@ def test_impulse_is_the_integral_of_thrust(points):
     # at most (max thrust) x (cell width)
     bound = len(points) * max(tc.thrust_N) * (t[1] - t[0]) + 1e-9
     assert abs(numeric - tc.total_impulse_Ns) <= bound
-    assert tc.impulse_at(tc.times_s[-1]) == tc.total_impulse_Ns or abs(tc.impulse_at(tc.times_s[-1]) - tc.total_impulse_Ns) < 1e-9 * tc.total_impulse_Ns
+    assert abs(tc.impulse_at(tc.times_s[-1]) - tc.total_impulse_Ns) <= 1e-9 * tc.total_impulse_Ns
     # the impulse grows monotonically and the burnout is inside the table
     imp = [tc.impulse_at(x) for x in t[::1000]]
     assert all(b >= a - 1e-9 for a, b in zip(imp, imp[1:]))

@@ -156,7 +156,6 @@ def func_pass_loads(b, rows, n, info_f: ti.template(), info_i: ti.template(), se
     for i in range(n):
         phi = scr[(b * rows + i) * N_SCR + PHI]
         p = func_seg_state(b, rows, i, n, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], True, info_f, info_i, seg, scr)
-    return p
 
 
 @ti.func
@@ -201,8 +200,8 @@ def func_pass_riccati(b, rows, n, info_f: ti.template(), seg: ti.template(), scr
 def func_rocket_solve(b, rows, n, tau, kp, kb, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), roc: ti.template()):
     """Rocket loads and the 3x3 solve for (a_R, qdot) given f_1 = K_1 a_B + b_1 (MODEL.md 2, 6).
 
-    Returns [ax, ay, qdot, f1x, f1y, aoa rad, thrust N, mass kg, a_Bx, a_By]."""
-    res = ti.Vector([0.0, 0.0, 0.0, kb[3], kb[4], 0.0, 0.0, 0.0, 0.0, 0.0])
+    Returns [ax, ay, qdot, f1x, f1y, aoa rad, thrust N, mass kg, a_Bx, a_By, pitch inertia kg m^2]."""
+    res = ti.Vector([0.0, 0.0, 0.0, kb[3], kb[4], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     if info_i[b, KIND] == KIND_MICLIC:
         tf = func_thrust_eval(thr, b, info_i[b, NPTS], kp, info_f[b, ITOTAL], tau)
         thrust = tf[0]
@@ -271,7 +270,7 @@ def func_rocket_solve(b, rows, n, tau, kp, kb, info_f: ti.template(), info_i: ti
         abx = ax - xcg * qd * nx + cx
         aby = ay - xcg * qd * ny + cy
         res = ti.Vector([ax, ay, qd, kxx * abx + kxy * aby + b1x, kxy * abx + kyy * aby + b1y,
-                         aoa, thrust, m, abx, aby])
+                         aoa, thrust, m, abx, aby, jr])
     return res
 
 
@@ -285,16 +284,29 @@ def func_sincos_small(d):
 
 
 @ti.func
-def func_rk4_next(y0, k, acc, s, h):
-    """The RK4 state for the stage after s (s < 3), or the step's end state (s == 3)."""
-    out = 0.0
-    if s == 0 or s == 1:
-        out = y0 + 0.5 * h * k
-    elif s == 2:
-        out = y0 + h * k
-    else:
-        out = y0 + h / 6.0 * acc
-    return out
+def func_rk4_coeffs(s, h):
+    """[w, ck, ca] of RK4 stage s: the stage's weight in the sum of derivatives, and the next
+    state as y0 + ck k_s + ca sum(w k): the next stage's (ca = 0), or the step's end (ck = 0)."""
+    w = 1.0
+    if s == 1 or s == 2:
+        w = 2.0
+    ck = 0.5 * h
+    ca = 0.0
+    if s == 2:
+        ck = h
+    elif s == 3:
+        ck = 0.0
+        ca = h / 6.0
+    return ti.Vector([w, ck, ca])
+
+
+@ti.func
+def func_seg_energy(m, l, g, om, pin, pout):
+    """Kinetic + potential energy of a segment (mass m kg, length l m, rate om rad/s) between its
+    input and output points pin, pout = [x, y, vx, vy], J (y = 0 datum)."""
+    vcx = 0.5 * (pin[2] + pout[2])
+    vcy = 0.5 * (pin[3] + pout[3])
+    return 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * om * om + m * g * 0.5 * (pin[1] + pout[1])
 
 
 @ti.func
@@ -305,17 +317,10 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
     Returns [tail_ax, tail_ay, tail_x, tail_y, energy]: the tail acceleration at this stage
     (a_B when n = 0), and the tail position and (pinned chain only) total energy at the new state."""
     l = info_f[b, LSEG]
-    w = 1.0
-    if s == 1 or s == 2:
-        w = 2.0
-    # next state = y0 + ck * k_s + ca * sum(w k): the next stage's (ca = 0) or the step's end (ck = 0)
-    ck = 0.5 * h
-    ca = 0.0
-    if s == 2:
-        ck = h
-    elif s == 3:
-        ck = 0.0
-        ca = h / 6.0
+    co = func_rk4_coeffs(s, h)
+    w = co[0]
+    ck = co[1]
+    ca = co[2]
     aix = ab[0]
     aiy = ab[1]
     p = func_base_point(b, info_f, info_i, roc)
@@ -343,7 +348,7 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
         scr[(b * rows + i) * N_SCR + PHI] = phin
         scr[(b * rows + i) * N_SCR + OM] = scr[(b * rows + i) * N_SCR + OM0] + ck * alpha + ca * scr[(b * rows + i) * N_SCR + AO]
         # Inside the step the angle moves little from phi0, whose cos/sin are known: rotate
-        # instead of calling cos/sin (a third of the cost). The step's end state gets exact
+        # instead of calling cos/sin (trig was about a fifth of the chain's time). The step's end state gets exact
         # cos/sin, so rounding never accumulates across steps.
         d = phin - phi0
         cn = 0.0
@@ -369,11 +374,7 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
             snn = ti.sin(phin)
         q = func_seg_state(b, rows, i, n, cn, snn, p[0], p[1], p[2], p[3], s == 3, info_f, info_i, seg, scr)
         if want_energy:
-            m = seg[(b * rows + i) * N_SEG + SEG_MASS]
-            vcx = 0.5 * (p[2] + q[2])
-            vcy = 0.5 * (p[3] + q[3])
-            omn = scr[(b * rows + i) * N_SCR + OM]
-            energy += 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * omn * omn + m * g * 0.5 * (p[1] + q[1])
+            energy += func_seg_energy(seg[(b * rows + i) * N_SEG + SEG_MASS], l, g, scr[(b * rows + i) * N_SCR + OM], p, q)
         p = q
     return ti.Vector([aix, aiy, p[0], p[1], energy])
 
@@ -382,16 +383,14 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
 def func_rocket_advance(b, s, h, acc, roc: ti.template()):
     """RK4 bookkeeping of the rocket for stage s, given its derivative acc = [ax, ay, qdot]."""
     ks = ti.Vector([roc[b, RVX], roc[b, RVY], acc[0], acc[1], roc[b, RQ], acc[2]])
-    w = 1.0
-    if s == 1 or s == 2:
-        w = 2.0
+    co = func_rk4_coeffs(s, h)
     for j in ti.static(range(6)):
         if s == 0:
             roc[b, RX0 + j] = roc[b, RX + j]
             roc[b, RAX + j] = ks[j]
         else:
-            roc[b, RAX + j] += w * ks[j]
-        roc[b, RX + j] = func_rk4_next(roc[b, RX0 + j], ks[j], roc[b, RAX + j], s, h)
+            roc[b, RAX + j] += co[0] * ks[j]
+        roc[b, RX + j] = roc[b, RX0 + j] + co[1] * ks[j] + co[2] * roc[b, RAX + j]
 
 
 @ti.func
@@ -434,13 +433,13 @@ def func_balance(b, rows, n, m_rocket, j_rocket, info_f: ti.template(), info_i: 
         e = 0.5 * m_rocket * (vx * vx + vy * vy) + 0.5 * j_rocket * roc[b, RQ] ** 2 + m_rocket * g * roc[b, RY]
     p = func_base_point(b, info_f, info_i, roc)
     for i in range(n):
+        o = (b * rows + i) * N_SCR
         m = seg[(b * rows + i) * N_SEG + SEG_MASS]
-        vcx = 0.5 * (p[2] + scr[(b * rows + i) * N_SCR + VX])
-        vcy = 0.5 * (p[3] + scr[(b * rows + i) * N_SCR + VY])
-        px += m * vcx
-        py += m * vcy
-        e += 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * scr[(b * rows + i) * N_SCR + OM] ** 2 + m * g * 0.5 * (p[1] + scr[(b * rows + i) * N_SCR + PY])
-        p = ti.Vector([scr[(b * rows + i) * N_SCR + PX], scr[(b * rows + i) * N_SCR + PY], scr[(b * rows + i) * N_SCR + VX], scr[(b * rows + i) * N_SCR + VY]])
+        q = ti.Vector([scr[o + PX], scr[o + PY], scr[o + VX], scr[o + VY]])
+        px += m * 0.5 * (p[2] + q[2])
+        py += m * 0.5 * (p[3] + q[3])
+        e += func_seg_energy(m, l, g, scr[o + OM], p, q)
+        p = q
     return ti.Vector([px, py, e])
 
 
@@ -533,15 +532,9 @@ def func_simulate(b, rows, info_f: ti.template(), info_i: ti.template(), seg: ti
             elif s == 3:
                 tau = t + h
             if valid == 0:
-                pl = func_pass_loads(b, rows, n, info_f, info_i, seg, scr, roc)
+                func_pass_loads(b, rows, n, info_f, info_i, seg, scr, roc)
                 if want_energy and s == 0 and t == 0.0:
-                    e0 = 0.0
-                    pin = ti.Vector([0.0, 0.0, 0.0, 0.0])
-                    for i in range(n):
-                        m = seg[(b * rows + i) * N_SEG + SEG_MASS]
-                        e0 += m * info_f[b, G] * 0.5 * (pin[1] + scr[(b * rows + i) * N_SCR + PY])
-                        pin = ti.Vector([scr[(b * rows + i) * N_SCR + PX], scr[(b * rows + i) * N_SCR + PY], 0.0, 0.0])
-                    out[b, O_E0] = e0
+                    out[b, O_E0] = func_balance(b, rows, n, 0.0, 0.0, info_f, info_i, seg, scr, roc)[2]
                 valid = 1
             kb = func_pass_riccati(b, rows, n, info_f, seg, scr)
             out[b, O_SEGSTAGES] += n
@@ -595,11 +588,7 @@ def func_simulate(b, rows, info_f: ti.template(), info_i: ti.template(), seg: ti
                         hist[slot, row, H_NDEP] = n
                         hist[slot, row, H_TAILX] = tx
                         hist[slot, row, H_TAILY] = ty
-                        jr = 0.0
-                        if kind == KIND_MICLIC:
-                            burned = (info_f[b, M0] - rs[7]) / info_f[b, MPROP]
-                            jr = info_f[b, J0] + burned * (info_f[b, JB] - info_f[b, J0])
-                        bal = func_balance(b, rows, n, rs[7], jr, info_f, info_i, seg, scr, roc)
+                        bal = func_balance(b, rows, n, rs[7], rs[10], info_f, info_i, seg, scr, roc)
                         hist[slot, row, H_PX] = bal[0]
                         hist[slot, row, H_PY] = bal[1]
                         hist[slot, row, H_ENERGY] = bal[2]
