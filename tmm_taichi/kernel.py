@@ -30,7 +30,7 @@ from .layout import *  # noqa: F403 -- the column indices are the kernel's vocab
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 NAN = float("nan")
-INV = {k: 1.0 / k for k in (3, 6, 12, 20, 30)}  # reciprocals folded at compile time
+INV = {k: 1.0 / k for k in (6, 12, 20, 30, 42, 56, 72, 90, 110, 132)}  # reciprocals folded at compile time
 LIMIT_POS = 1e7  # |position| m, |velocity| m/s, |rate| rad/s beyond which a run is 'diverged'
 
 
@@ -94,19 +94,17 @@ def func_seg_state(b, rows, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.
     oy = py + l * s
     ovx = vx - l * om * s
     ovy = vy + l * om * c
-    m = seg[(b * rows + i) * N_SEG + SEG_MASS]
-    d = seg[(b * rows + i) * N_SEG + SEG_DIAM]
-    rho = info_f[b, RHO]
+    o = (b * rows + i) * N_SEG
     # cross-flow aerodynamics at the centroid, on the air-relative velocity
     cvx = 0.5 * (vx + ovx) - info_f[b, WIND]
     cvy = 0.5 * (vy + ovy)
     vt = cvx * c + cvy * s
     vnx = cvx - vt * c
     vny = cvy - vt * s
-    qn = -0.5 * rho * info_f[b, CN] * d * l * ti.sqrt(vnx * vnx + vny * vny)
-    qt = -0.5 * rho * info_f[b, CT] * PI * d * l * ti.abs(vt)
+    qn = -seg[o + SEG_QN] * ti.sqrt(vnx * vnx + vny * vny)
+    qt = -seg[o + SEG_QT] * ti.abs(vt)
     scr[(b * rows + i) * N_SCR + FX] = qn * vnx + qt * vt * c
-    scr[(b * rows + i) * N_SCR + FY] = qn * vny + qt * vt * s - m * info_f[b, G]
+    scr[(b * rows + i) * N_SCR + FY] = qn * vny + qt * vt * s - seg[o + SEG_WEIGHT]
     gx = 0.0
     gy = 0.0
     if info_i[b, GROUND_ON] != 0 and oy < 0.0:
@@ -116,7 +114,7 @@ def func_seg_state(b, rows, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.
     if i == n - 1:
         ntot = info_i[b, NTOT]
         if n < ntot:  # pull-out resistance of the next segment, on the tail point
-            coef = -info_f[b, BETA] * seg[(b * rows + n) * N_SEG + SEG_MASS] / l * ti.sqrt(ovx * ovx + ovy * ovy)
+            coef = -seg[(b * rows + n) * N_SEG + SEG_PULL] * ti.sqrt(ovx * ovx + ovy * ovy)
             gx += coef * ovx
             gy += coef * ovy
         elif info_i[b, ARREST_ON] != 0:
@@ -167,9 +165,12 @@ def func_pass_riccati(b, rows, n, info_f: ti.template(), seg: ti.template(), scr
     kyy = 0.0
     bx = 0.0
     by = 0.0
+    ll = l * l
     for j in range(n):
         i = n - 1 - j
-        m = seg[(b * rows + i) * N_SEG + SEG_MASS]
+        o = (b * rows + i) * N_SEG
+        m = seg[o + SEG_MASS]
+        hm = seg[o + SEG_HALFM]
         c = scr[(b * rows + i) * N_SCR + CS]
         s = scr[(b * rows + i) * N_SCR + SN]
         om2 = scr[(b * rows + i) * N_SCR + OM] * scr[(b * rows + i) * N_SCR + OM]
@@ -177,22 +178,25 @@ def func_pass_riccati(b, rows, n, info_f: ti.template(), seg: ti.template(), scr
         fy = scr[(b * rows + i) * N_SCR + FY]
         bx -= scr[(b * rows + i) * N_SCR + GX]
         by -= scr[(b * rows + i) * N_SCR + GY]
+        # n^T K n from the squares of (c, s), which do not wait for K: the shortest path from K to
+        # the next K (the sweep's critical path, with the division on it)
+        qk = (kxx * (s * s) + kyy * (c * c)) - kxy * (2.0 * s * c)
         nx = -s
         ny = c
         knx = kxx * nx + kxy * ny
         kny = kxy * nx + kyy * ny
         kex = kxx * c + kxy * s
         key = kxy * c + kyy * s
-        wx = l * (0.5 * m * nx + knx)
-        wy = l * (0.5 * m * ny + kny)
-        idn = 1.0 / (m * l * l * INV[3] + l * l * (nx * knx + ny * kny))
+        wx = l * (hm * nx + knx)
+        wy = l * (hm * ny + kny)
+        idn = 1.0 / (seg[o + SEG_IA] + ll * qk)
         hh = 0.5 * l * ((nx * fx + ny * fy) + 2.0 * om2 * l * (nx * kex + ny * key) - 2.0 * (nx * bx + ny * by)) * idn
         scr[(b * rows + i) * N_SCR + WX] = wx
         scr[(b * rows + i) * N_SCR + WY] = wy
         scr[(b * rows + i) * N_SCR + IDN] = idn
         scr[(b * rows + i) * N_SCR + HH] = hh
-        kxx, kxy, kyy = m + kxx - wx * wx * idn, kxy - wx * wy * idn, m + kyy - wy * wy * idn
-        bx, by = wx * hh - om2 * l * (0.5 * m * c + kex) + bx - fx, wy * hh - om2 * l * (0.5 * m * s + key) + by - fy
+        kxx, kxy, kyy = (m + kxx) - wx * wx * idn, kxy - wx * wy * idn, (m + kyy) - wy * wy * idn
+        bx, by = wx * hh - om2 * l * (hm * c + kex) + bx - fx, wy * hh - om2 * l * (hm * s + key) + by - fy
     return ti.Vector([kxx, kxy, kyy, bx, by])
 
 
@@ -239,7 +243,7 @@ def func_rocket_solve(b, rows, n, tau, kp, kb, info_f: ti.template(), info_i: ti
         if n == 0:  # no line yet: the pull-out force acts on the base itself (f_1 = -F_pull)
             bvx = roc[b, RVX] + xcg * q * uy
             bvy = roc[b, RVY] - xcg * q * ux
-            coef = info_f[b, BETA] * seg[(b * rows + 0) * N_SEG + SEG_MASS] / info_f[b, LSEG] * ti.sqrt(bvx * bvx + bvy * bvy)
+            coef = seg[(b * rows + 0) * N_SEG + SEG_PULL] * ti.sqrt(bvx * bvx + bvy * bvy)
             b1x = coef * bvx
             b1y = coef * bvy
         # centripetal part of a_B: x_cg q^2 u; unknown part: a_R - x_cg qdot n_R
@@ -278,8 +282,8 @@ def func_rocket_solve(b, rows, n, tau, kp, kb, info_f: ti.template(), info_i: ti
 def func_sincos_small(d):
     """(sin d, cos d) by Taylor series, exact to rounding for |d| <= 0.2 (the caller checks)."""
     d2 = d * d
-    sn = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0 * (1.0 - d2 / 110.0)))))
-    cs = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0 * (1.0 - d2 / 90.0 * (1.0 - d2 / 132.0)))))
+    sn = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20] * (1.0 - d2 * INV[42] * (1.0 - d2 * INV[72] * (1.0 - d2 * INV[110])))))
+    cs = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30] * (1.0 - d2 * INV[56] * (1.0 - d2 * INV[90] * (1.0 - d2 * INV[132])))))
     return ti.Vector([sn, cs])
 
 
@@ -341,34 +345,41 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
             scr[(b * rows + i) * N_SCR + AP] = om
             scr[(b * rows + i) * N_SCR + AO] = alpha
         else:
-            scr[(b * rows + i) * N_SCR + AP] += w * om
-            scr[(b * rows + i) * N_SCR + AO] += w * alpha
+            scr[(b * rows + i) * N_SCR + AP] = scr[(b * rows + i) * N_SCR + AP] + w * om
+            scr[(b * rows + i) * N_SCR + AO] = scr[(b * rows + i) * N_SCR + AO] + w * alpha
         phi0 = scr[(b * rows + i) * N_SCR + PHI0]
         phin = phi0 + ck * om + ca * scr[(b * rows + i) * N_SCR + AP]
         scr[(b * rows + i) * N_SCR + PHI] = phin
         scr[(b * rows + i) * N_SCR + OM] = scr[(b * rows + i) * N_SCR + OM0] + ck * alpha + ca * scr[(b * rows + i) * N_SCR + AO]
-        # Inside the step the angle moves little from phi0, whose cos/sin are known: rotate
-        # instead of calling cos/sin (trig was about a fifth of the chain's time). The step's end state gets exact
-        # cos/sin, so rounding never accumulates across steps.
+        # The angle moves little in a step from phi0, whose cos/sin are known: rotate instead of
+        # calling cos/sin (libm's pair cost about a fifth of the whole flight). At the step's end the
+        # rotated pair is scaled back onto the unit circle (one Newton step of 1/sqrt), so its
+        # length never drifts; the angle it encodes drifts from phi by rounding only (1e-16 rad
+        # per step), and every deployment resets all pairs to cos/sin of phi.
         d = phin - phi0
         cn = 0.0
         snn = 0.0
         ad = ti.abs(d)
-        if s < 3 and ad <= 0.01:
-            d2 = d * d  # series to d^5 / d^6: within an ulp for |d| <= 0.01
+        if ad <= 0.2:
+            sd = 0.0
+            cd = 0.0
+            if ad <= 0.01:
+                d2 = d * d  # series to d^5 / d^6: within an ulp for |d| <= 0.01
+                # multiplications by reciprocals: without fast-math a division by a constant stays a division
+                sd = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20]))
+                cd = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30]))
+            else:
+                r = func_sincos_small(d)
+                sd = r[0]
+                cd = r[1]
             c0 = scr[(b * rows + i) * N_SCR + C0]
             s0 = scr[(b * rows + i) * N_SCR + S0]
-            # multiplications by reciprocals: without fast-math a division by a constant stays a division
-            sd = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20]))
-            cd = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30]))
             cn = c0 * cd - s0 * sd
             snn = s0 * cd + c0 * sd
-        elif s < 3 and ad <= 0.2:
-            r = func_sincos_small(d)
-            c0 = scr[(b * rows + i) * N_SCR + C0]
-            s0 = scr[(b * rows + i) * N_SCR + S0]
-            cn = c0 * r[1] - s0 * r[0]
-            snn = s0 * r[1] + c0 * r[0]
+            if s == 3:
+                f = 1.5 - 0.5 * (cn * cn + snn * snn)
+                cn *= f
+                snn *= f
         else:
             cn = ti.cos(phin)
             snn = ti.sin(phin)
@@ -389,7 +400,7 @@ def func_rocket_advance(b, s, h, acc, roc: ti.template()):
             roc[b, RX0 + j] = roc[b, RX + j]
             roc[b, RAX + j] = ks[j]
         else:
-            roc[b, RAX + j] += co[0] * ks[j]
+            roc[b, RAX + j] = roc[b, RAX + j] + co[0] * ks[j]
         roc[b, RX + j] = roc[b, RX0 + j] + co[1] * ks[j] + co[2] * roc[b, RAX + j]
 
 
@@ -537,7 +548,7 @@ def func_simulate(b, rows, info_f: ti.template(), info_i: ti.template(), seg: ti
                     out[b, O_E0] = func_balance(b, rows, n, 0.0, 0.0, info_f, info_i, seg, scr, roc)[2]
                 valid = 1
             kb = func_pass_riccati(b, rows, n, info_f, seg, scr)
-            out[b, O_SEGSTAGES] += n
+            out[b, O_SEGSTAGES] = out[b, O_SEGSTAGES] + n
             rs = func_rocket_solve(b, rows, n, tau, kp, kb, info_f, info_i, seg, thr, roc)
             ab = ti.Vector([rs[8], rs[9]])
             hrow = -1

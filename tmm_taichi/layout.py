@@ -16,9 +16,17 @@ N_INFO_F = 32
 N_INFO_I = 9
 KIND_MICLIC, KIND_PINNED = 0, 1
 
-# seg[b, i, :] -- per-segment constants (flat in the kernel: seg[(b * rows + i) * N_SEG + column])
-SEG_MASS, SEG_DIAM = range(2)
-N_SEG = 2
+# seg[b, i, :] -- per-segment constants (flat in the kernel: seg[(b * rows + i) * N_SEG + column]),
+# the products the sweeps use folded at packing time (same association as the kernel formulas)
+(SEG_MASS,      # m, kg
+ SEG_HALFM,     # m / 2, kg
+ SEG_IA,        # m l^2 / 3: pitch inertia about the input hinge, kg m^2
+ SEG_WEIGHT,    # m g, N
+ SEG_QN,        # rho C_n d l / 2: cross-flow drag |q_n| = SEG_QN |v_n|^2, N s^2/m^2
+ SEG_QT,        # rho C_t pi d l / 2: skin friction |q_t| = SEG_QT v_t^2, N s^2/m^2
+ SEG_PULL,      # beta m / l: pull-out resistance when this segment is the next out, kg/m
+ ) = range(7)
+N_SEG = 7
 
 # thrust[b, k, :] -- thrust table points: time s, thrust N, impulse delivered up to t_k N s
 TP_T, TP_F, TP_I = range(3)

@@ -40,6 +40,27 @@ def history_samples(sc: Scenario) -> int:
     return steps // sc.outputs.history_every + 3
 
 
+def _segment_constants(lam: np.ndarray, dia: np.ndarray, sc: Scenario, rows: int) -> np.ndarray:
+    """The seg rows of one simulation from linear masses kg/m and diameters m (layout.SEG_*).
+
+    Rows past the line are padding (mass 1 kg, no aero), kept finite: row n is read as the "next
+    segment" of a full line."""
+    l, env, ln = sc.line.segment_length, sc.environment, sc.line
+    m = np.ones(rows)
+    d = np.zeros(rows)
+    m[: len(lam)] = lam * l
+    d[: len(dia)] = dia
+    out = np.zeros((rows, L.N_SEG))
+    out[:, L.SEG_MASS] = m
+    out[:, L.SEG_HALFM] = 0.5 * m
+    out[:, L.SEG_IA] = m * l * l * (1.0 / 3.0)
+    out[:, L.SEG_WEIGHT] = m * env.gravity
+    out[:, L.SEG_QN] = 0.5 * env.density * ln.cn * d * l
+    out[:, L.SEG_QT] = 0.5 * env.density * ln.ct * math.pi * d * l
+    out[:, L.SEG_PULL] = sc.pullout.beta * m / l
+    return out
+
+
 def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
     nb = len(scenarios)
     nmax = max(max(sc.line.n_segments for sc in scenarios), 1)
@@ -78,9 +99,7 @@ def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
         i[L.NROWS] = nmax + 1
         lam, dia = ln.segment_properties()
         n = len(lam)
-        seg[b, :n, L.SEG_MASS] = np.asarray(lam) * ln.segment_length
-        seg[b, :n, L.SEG_DIAM] = dia
-        seg[b, n:, L.SEG_MASS] = 1.0  # unused padding, kept finite
+        seg[b, :, :] = _segment_constants(np.asarray(lam), np.asarray(dia), sc, nmax + 1)
         times, forces = np.asarray(sc.thrust.times_s), np.asarray(sc.thrust.thrust_N)
         np_ = len(times)
         thr[b, :np_, L.TP_T] = times
