@@ -83,12 +83,22 @@ def func_next_breakpoint(thr: ti.template(), b, npts, t, tol):
 
 
 @ti.func
-def func_seg_state(b, rows, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
+def func_pass_params(b, info_f: ti.template(), info_i: ti.template()):
+    """What a pass over the segments reads per segment, read once per pass: [segment length m,
+    wind m/s, ground on (1/0), k_g N/m, c_g N s/m, mu, v_f m/s]. In registers, not reloaded:
+    every store to the scratch array could alias the parameter array as far as LLVM knows."""
+    return ti.Vector([info_f[b, LSEG], info_f[b, WIND], ti.cast(info_i[b, GROUND_ON], ti.f64),
+                      info_f[b, KG], info_f[b, CG], info_f[b, MU], info_f[b, VF]])
+
+
+@ti.func
+def func_seg_state(b, rows, i, c, s, px, py, vx, vy, keep_points, pp, seg: ti.template(), scr: ti.template()):
     """From segment i's stage angle (as c = cos, s = sin) and rate and its input point (position m,
-    velocity m/s): store cos/sin, the output point, the centroid load (gravity + aero) and the point
-    load at the output (ground; pull-out or arrest at the tail). Returns the output point [x, y, vx, vy].
-    The output point is stored only if keep_points (step-start states, read by the diagnostics)."""
-    l = info_f[b, LSEG]
+    velocity m/s): store cos/sin, the output point, the centroid load (gravity + aero) and the
+    ground load at the output (the tail's pull-out or arrest load is added by func_tail_load).
+    Returns the output point [x, y, vx, vy]. The output point is stored only if keep_points
+    (step-start states, read by the diagnostics). pp: func_pass_params."""
+    l = pp[0]
     om = scr[(b * rows + i) * N_SCR + OM]
     ox = px + l * c
     oy = py + l * s
@@ -96,7 +106,7 @@ def func_seg_state(b, rows, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.
     ovy = vy + l * om * c
     o = (b * rows + i) * N_SEG
     # cross-flow aerodynamics at the centroid, on the air-relative velocity
-    cvx = 0.5 * (vx + ovx) - info_f[b, WIND]
+    cvx = 0.5 * (vx + ovx) - pp[1]
     cvy = 0.5 * (vy + ovy)
     vt = cvx * c + cvy * s
     vnx = cvx - vt * c
@@ -107,19 +117,10 @@ def func_seg_state(b, rows, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.
     scr[(b * rows + i) * N_SCR + FY] = qn * vny + qt * vt * s - seg[o + SEG_WEIGHT]
     gx = 0.0
     gy = 0.0
-    if info_i[b, GROUND_ON] != 0 and oy < 0.0:
-        nrm = ti.max(0.0, -info_f[b, KG] * oy - info_f[b, CG] * ovy)
+    if pp[2] != 0.0 and oy < 0.0:
+        nrm = ti.max(0.0, -pp[3] * oy - pp[4] * ovy)
         gy = nrm
-        gx = -info_f[b, MU] * nrm * ti.tanh(ovx / info_f[b, VF])
-    if i == n - 1:
-        ntot = info_i[b, NTOT]
-        if n < ntot:  # pull-out resistance of the next segment, on the tail point
-            coef = -seg[(b * rows + n) * N_SEG + SEG_PULL] * ti.sqrt(ovx * ovx + ovy * ovy)
-            gx += coef * ovx
-            gy += coef * ovy
-        elif info_i[b, ARREST_ON] != 0:
-            gx += -info_f[b, KA] * ox - info_f[b, CA] * ovx
-            gy += -info_f[b, KA] * oy - info_f[b, CA] * ovy
+        gx = -pp[5] * nrm * ti.tanh(ovx / pp[6])
     scr[(b * rows + i) * N_SCR + CS] = c
     scr[(b * rows + i) * N_SCR + SN] = s
     if keep_points:
@@ -130,6 +131,25 @@ def func_seg_state(b, rows, i, n, c, s, px, py, vx, vy, keep_points, info_f: ti.
     scr[(b * rows + i) * N_SCR + GX] = gx
     scr[(b * rows + i) * N_SCR + GY] = gy
     return ti.Vector([ox, oy, ovx, ovy])
+
+
+@ti.func
+def func_tail_load(b, rows, n, q, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
+    """Add the point load on the tail q = [x, y, vx, vy] (output of segment n) to that segment's
+    ground load: the pull-out resistance of the next segment while one is left, else the arrest."""
+    if n > 0:
+        gx = 0.0
+        gy = 0.0
+        if n < info_i[b, NTOT]:
+            coef = -seg[(b * rows + n) * N_SEG + SEG_PULL] * ti.sqrt(q[2] * q[2] + q[3] * q[3])
+            gx = coef * q[2]
+            gy = coef * q[3]
+        elif info_i[b, ARREST_ON] != 0:
+            gx = -info_f[b, KA] * q[0] - info_f[b, CA] * q[2]
+            gy = -info_f[b, KA] * q[1] - info_f[b, CA] * q[3]
+        o = (b * rows + n - 1) * N_SCR
+        scr[o + GX] = scr[o + GX] + gx
+        scr[o + GY] = scr[o + GY] + gy
 
 
 @ti.func
@@ -150,10 +170,12 @@ def func_base_point(b, info_f: ti.template(), info_i: ti.template(), roc: ti.tem
 @ti.func
 def func_pass_loads(b, rows, n, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
     """Full forward pass: geometry and loads of every deployed segment for the current stage state."""
+    pp = func_pass_params(b, info_f, info_i)
     p = func_base_point(b, info_f, info_i, roc)
     for i in range(n):
         phi = scr[(b * rows + i) * N_SCR + PHI]
-        p = func_seg_state(b, rows, i, n, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], True, info_f, info_i, seg, scr)
+        p = func_seg_state(b, rows, i, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], True, pp, seg, scr)
+    func_tail_load(b, rows, n, p, info_f, info_i, seg, scr)
 
 
 @ti.func
@@ -320,7 +342,8 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
 
     Returns [tail_ax, tail_ay, tail_x, tail_y, energy]: the tail acceleration at this stage
     (a_B when n = 0), and the tail position and (pinned chain only) total energy at the new state."""
-    l = info_f[b, LSEG]
+    pp = func_pass_params(b, info_f, info_i)
+    l = pp[0]
     co = func_rk4_coeffs(s, h)
     w = co[0]
     ck = co[1]
@@ -383,10 +406,11 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
         else:
             cn = ti.cos(phin)
             snn = ti.sin(phin)
-        q = func_seg_state(b, rows, i, n, cn, snn, p[0], p[1], p[2], p[3], s == 3, info_f, info_i, seg, scr)
+        q = func_seg_state(b, rows, i, cn, snn, p[0], p[1], p[2], p[3], s == 3, pp, seg, scr)
         if want_energy:
             energy += func_seg_energy(seg[(b * rows + i) * N_SEG + SEG_MASS], l, g, scr[(b * rows + i) * N_SCR + OM], p, q)
         p = q
+    func_tail_load(b, rows, n, p, info_f, info_i, seg, scr)
     return ti.Vector([aix, aiy, p[0], p[1], energy])
 
 
