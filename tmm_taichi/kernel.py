@@ -1,9 +1,12 @@
 """The Riccati transfer-matrix solver as one Taichi kernel: one thread runs one whole simulation.
 
-Per RK4 stage the chain is visited twice (MODEL.md section 6):
+Per RK4 stage the chain is visited three times (MODEL.md section 6):
   backward, tail -> rocket: the Riccati coefficients K_i, b_i of f_i = K_i a_I + b_i;
-  forward, rocket -> tail: angular accelerations, the RK4 update of each segment, and (fused
-  into the same loop) the next stage's sine/cosine, hinge positions, velocities and loads.
+  forward, rocket -> tail: angular accelerations, the RK4 update of each segment and the next
+  stage's sine/cosine (func_pass_forward);
+  loads, rocket -> tail: hinge positions, velocities and loads of the next stage (func_pass_loads).
+The last two were one loop until the trig calls and atomics were gone; split, each loop keeps its
+values in registers instead of spilling them, and the pair is 8-13 % faster (measured A/B).
 Point loads at an output point (ground, pull-out, arrest) enter the backward sweep as a shift of
 b (the next body "pulls" with -G), which is the same as adding the load and its moment about
 the centroid to that segment.
@@ -17,6 +20,10 @@ per-segment arrays `scr` and `seg` are flat (index (b * rows + i) * N_SCR + colu
 an ndarray's data pointer and shape after every store through it, so a 3-D index costs several
 loads and multiplies per access while a flat one costs an add (measured: about 20 % fewer
 instructions per segment-stage, and faster).
+
+Never write `array[i] += v` here: Taichi compiles an augmented assignment to a global array as
+an atomic add, which for float64 on x86 is a `lock cmpxchg` loop; `array[i] = array[i] + v` is a
+plain load and store (one thread owns each simulation's rows, so nothing else writes them).
 """
 
 
@@ -94,7 +101,7 @@ def func_pass_params(b, info_f: ti.template(), info_i: ti.template()):
 @ti.func
 def func_seg_state(b, rows, i, c, s, px, py, vx, vy, keep_points, pp, seg: ti.template(), scr: ti.template()):
     """From segment i's stage angle (as c = cos, s = sin) and rate and its input point (position m,
-    velocity m/s): store cos/sin, the output point, the centroid load (gravity + aero) and the
+    velocity m/s): store the output point, the centroid load (gravity + aero) and the
     ground load at the output (the tail's pull-out or arrest load is added by func_tail_load).
     Returns the output point [x, y, vx, vy]. The output point is stored only if keep_points
     (step-start states, read by the diagnostics). pp: func_pass_params."""
@@ -121,8 +128,6 @@ def func_seg_state(b, rows, i, c, s, px, py, vx, vy, keep_points, pp, seg: ti.te
         nrm = ti.max(0.0, -pp[3] * oy - pp[4] * ovy)
         gy = nrm
         gx = -pp[5] * nrm * ti.tanh(ovx / pp[6])
-    scr[(b * rows + i) * N_SCR + CS] = c
-    scr[(b * rows + i) * N_SCR + SN] = s
     if keep_points:
         scr[(b * rows + i) * N_SCR + PX] = ox
         scr[(b * rows + i) * N_SCR + PY] = oy
@@ -168,14 +173,33 @@ def func_base_point(b, info_f: ti.template(), info_i: ti.template(), roc: ti.tem
 
 
 @ti.func
-def func_pass_loads(b, rows, n, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
-    """Full forward pass: geometry and loads of every deployed segment for the current stage state."""
+def func_pass_loads(b, rows, n, trig, keep_points, want_energy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
+    """Geometry and loads of every deployed segment for the current stage state, from the rocket
+    base down the line. trig: take cos/sin of PHI (after a restart or a deployment), else the
+    CS/SN the forward sweep stored. Returns [tail x m, tail y m, line energy J (if want_energy)]."""
     pp = func_pass_params(b, info_f, info_i)
+    g = info_f[b, G]
     p = func_base_point(b, info_f, info_i, roc)
+    energy = 0.0
     for i in range(n):
-        phi = scr[(b * rows + i) * N_SCR + PHI]
-        p = func_seg_state(b, rows, i, ti.cos(phi), ti.sin(phi), p[0], p[1], p[2], p[3], True, pp, seg, scr)
+        o = (b * rows + i) * N_SCR
+        c = 0.0
+        sn = 0.0
+        if trig:
+            phi = scr[o + PHI]
+            c = ti.cos(phi)
+            sn = ti.sin(phi)
+            scr[o + CS] = c
+            scr[o + SN] = sn
+        else:
+            c = scr[o + CS]
+            sn = scr[o + SN]
+        q = func_seg_state(b, rows, i, c, sn, p[0], p[1], p[2], p[3], keep_points, pp, seg, scr)
+        if want_energy:
+            energy += func_seg_energy(seg[(b * rows + i) * N_SEG + SEG_MASS], pp[0], g, scr[o + OM], p, q)
+        p = q
     func_tail_load(b, rows, n, p, info_f, info_i, seg, scr)
+    return ti.Vector([p[0], p[1], energy])
 
 
 @ti.func
@@ -337,22 +361,19 @@ def func_seg_energy(m, l, g, om, pin, pout):
 
 @ti.func
 def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
-    """Forward sweep of stage s: alpha_i and a_O down the chain from a_B, RK4 accumulation, and the
-    next stage's geometry and loads. The rocket's next-stage state must already be in roc.
+    """Forward sweep of stage s: alpha_i and a_O down the chain from a_B, RK4 accumulation and the
+    next stage's cos/sin; then the loads pass of the next stage. The rocket's next-stage state
+    must already be in roc.
 
     Returns [tail_ax, tail_ay, tail_x, tail_y, energy]: the tail acceleration at this stage
     (a_B when n = 0), and the tail position and (pinned chain only) total energy at the new state."""
-    pp = func_pass_params(b, info_f, info_i)
-    l = pp[0]
+    l = info_f[b, LSEG]
     co = func_rk4_coeffs(s, h)
     w = co[0]
     ck = co[1]
     ca = co[2]
     aix = ab[0]
     aiy = ab[1]
-    p = func_base_point(b, info_f, info_i, roc)
-    energy = 0.0
-    g = info_f[b, G]
     for i in range(n):
         c = scr[(b * rows + i) * N_SCR + CS]
         sn = scr[(b * rows + i) * N_SCR + SN]
@@ -406,12 +427,10 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
         else:
             cn = ti.cos(phin)
             snn = ti.sin(phin)
-        q = func_seg_state(b, rows, i, cn, snn, p[0], p[1], p[2], p[3], s == 3, pp, seg, scr)
-        if want_energy:
-            energy += func_seg_energy(seg[(b * rows + i) * N_SEG + SEG_MASS], l, g, scr[(b * rows + i) * N_SCR + OM], p, q)
-        p = q
-    func_tail_load(b, rows, n, p, info_f, info_i, seg, scr)
-    return ti.Vector([aix, aiy, p[0], p[1], energy])
+        scr[(b * rows + i) * N_SCR + CS] = cn
+        scr[(b * rows + i) * N_SCR + SN] = snn
+    q = func_pass_loads(b, rows, n, False, s == 3, want_energy, info_f, info_i, seg, scr, roc)
+    return ti.Vector([aix, aiy, q[0], q[1], q[2]])
 
 
 @ti.func
@@ -567,7 +586,7 @@ def func_simulate(b, rows, info_f: ti.template(), info_i: ti.template(), seg: ti
             elif s == 3:
                 tau = t + h
             if valid == 0:
-                func_pass_loads(b, rows, n, info_f, info_i, seg, scr, roc)
+                func_pass_loads(b, rows, n, True, True, False, info_f, info_i, seg, scr, roc)
                 if want_energy and s == 0 and t == 0.0:
                     out[b, O_E0] = func_balance(b, rows, n, 0.0, 0.0, info_f, info_i, seg, scr, roc)[2]
                 valid = 1
