@@ -115,13 +115,13 @@ def func_seg_state(b, rows, i, c, s, px, py, vx, vy, keep_points, pp, seg: ti.te
     # cross-flow aerodynamics at the centroid, on the air-relative velocity
     cvx = 0.5 * (vx + ovx) - pp[1]
     cvy = 0.5 * (vy + ovy)
+    # tangential and normal components (along (c, s) and n = (-s, c)); |v_n| is |vn|, no sqrt
     vt = cvx * c + cvy * s
-    vnx = cvx - vt * c
-    vny = cvy - vt * s
-    qn = -seg[o + SEG_QN] * ti.sqrt(vnx * vnx + vny * vny)
-    qt = -seg[o + SEG_QT] * ti.abs(vt)
-    scr[(b * rows + i) * N_SCR + FX] = qn * vnx + qt * vt * c
-    scr[(b * rows + i) * N_SCR + FY] = qn * vny + qt * vt * s - seg[o + SEG_WEIGHT]
+    vn = cvy * c - cvx * s
+    fn = -seg[o + SEG_QN] * ti.abs(vn) * vn
+    ft = -seg[o + SEG_QT] * ti.abs(vt) * vt
+    scr[(b * rows + i) * N_SCR + FX] = ft * c - fn * s
+    scr[(b * rows + i) * N_SCR + FY] = ft * s + fn * c - seg[o + SEG_WEIGHT]
     gx = 0.0
     gy = 0.0
     if pp[2] != 0.0 and oy < 0.0:
