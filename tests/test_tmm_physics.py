@@ -111,3 +111,23 @@ def test_paper_case_converges_in_dt(tmm):
     for key in ("range_m", "flight_time_s"):
         assert coarse[key] == pytest.approx(fine[key], rel=1e-4), key
     assert coarse["segments_deployed"] == 150
+
+
+@pytest.mark.parametrize("which", ["chain", "paper"])
+def test_rotated_cos_sin_stay_on_the_angle(tmm, which):
+    """The kernel rotates each segment's (cos, sin) step to step instead of calling cos/sin: after
+    thousands of steps the pair must still be the cosine and sine of the integrated angle."""
+    from tmm_taichi import layout as L
+    from tmm_taichi.packing import pack
+    from tmm_taichi.runtime import get_kernel
+
+    sc = chain(20, **{"outputs.phi_segments": [1]}) if which == "chain" else \
+        paper(1, **{"integration.t_max": 3.0, "outputs.phi_segments": [1]})
+    packed = pack([sc], [])
+    get_kernel()(*packed.kernel_args())
+    n = int(packed.out[0, L.O_NDEP])
+    assert n > 10 and packed.out[0, L.O_NSTEPS] >= 2000
+    phi, c, s = (packed.scr[0, :n, col] for col in (L.PHI, L.CS, L.SN))
+    assert np.max(np.abs(c - np.cos(phi))) < 1e-12
+    assert np.max(np.abs(s - np.sin(phi))) < 1e-12
+    assert np.max(np.abs(c * c + s * s - 1.0)) < 1e-14
