@@ -163,10 +163,9 @@ def func_base_point(b, info_f: ti.template(), info_i: ti.template(), roc: ti.tem
     out = ti.Vector([0.0, 0.0, 0.0, 0.0])
     if info_i[b, KIND] == KIND_MICLIC:
         xcg = info_f[b, XCG]
-        th = roc[b, RTH]
         q = roc[b, RQ]
-        c = ti.cos(th)
-        s = ti.sin(th)
+        c = roc[b, RCS]
+        s = roc[b, RSN]
         out = ti.Vector([roc[b, RX] - xcg * c, roc[b, RY] - xcg * s,
                          roc[b, RVX] + xcg * q * s, roc[b, RVY] - xcg * q * c])
     return out
@@ -226,7 +225,7 @@ def func_pass_riccati(b, rows, n, info_f: ti.template(), seg: ti.template(), scr
         by -= scr[(b * rows + i) * N_SCR + GY]
         # n^T K n from the squares of (c, s), which do not wait for K: the shortest path from K to
         # the next K (the sweep's critical path, with the division on it)
-        qk = (kxx * (s * s) + kyy * (c * c)) - kxy * (2.0 * s * c)
+        qk = (kxx * (ll * s * s) + kyy * (ll * c * c)) - kxy * (ll * 2.0 * s * c)
         nx = -s
         ny = c
         knx = kxx * nx + kxy * ny
@@ -235,7 +234,7 @@ def func_pass_riccati(b, rows, n, info_f: ti.template(), seg: ti.template(), scr
         key = kxy * c + kyy * s
         wx = l * (hm * nx + knx)
         wy = l * (hm * ny + kny)
-        idn = 1.0 / (seg[o + SEG_IA] + ll * qk)
+        idn = 1.0 / (seg[o + SEG_IA] + qk)
         hh = 0.5 * l * ((nx * fx + ny * fy) + 2.0 * om2 * l * (nx * kex + ny * key) - 2.0 * (nx * bx + ny * by)) * idn
         scr[(b * rows + i) * N_SCR + WX] = wx
         scr[(b * rows + i) * N_SCR + WY] = wy
@@ -261,8 +260,8 @@ def func_rocket_solve(b, rows, n, tau, kp, kb, info_f: ti.template(), info_i: ti
         xcg = info_f[b, XCG]
         th = roc[b, RTH]
         q = roc[b, RQ]
-        ux = ti.cos(th)
-        uy = ti.sin(th)
+        ux = roc[b, RCS]
+        uy = roc[b, RSN]
         nx = -uy
         ny = ux
         vax = roc[b, RVX] - info_f[b, WIND]
@@ -445,6 +444,15 @@ def func_rocket_advance(b, s, h, acc, roc: ti.template()):
         else:
             roc[b, RAX + j] = roc[b, RAX + j] + co[0] * ks[j]
         roc[b, RX + j] = roc[b, RX0 + j] + co[1] * ks[j] + co[2] * roc[b, RAX + j]
+    func_rocket_pitch(b, roc)
+
+
+@ti.func
+def func_rocket_pitch(b, roc: ti.template()):
+    """cos/sin of the rocket's pitch, once per stage state: the rocket solve and both passes
+    that start from the rocket base read them (three libm pairs per stage otherwise)."""
+    roc[b, RCS] = ti.cos(roc[b, RTH])
+    roc[b, RSN] = ti.sin(roc[b, RTH])
 
 
 @ti.func
@@ -455,6 +463,7 @@ def func_restart(b, rows, n, scr: ti.template(), roc: ti.template()):
         scr[(b * rows + i) * N_SCR + OM] = scr[(b * rows + i) * N_SCR + OM0]
     for j in ti.static(range(6)):
         roc[b, RX + j] = roc[b, RX0 + j]
+    func_rocket_pitch(b, roc)
 
 
 @ti.func
@@ -527,6 +536,7 @@ def func_simulate(b, rows, info_f: ti.template(), info_i: ti.template(), seg: ti
         roc[b, RVX] = info_f[b, V0] * ti.cos(th)
         roc[b, RVY] = info_f[b, V0] * ti.sin(th)
         roc[b, RTH] = th
+    func_rocket_pitch(b, roc)
     for j in ti.static(range(N_OUT)):
         out[b, j] = NAN
     out[b, O_STATUS] = STATUS_RUNNING

@@ -50,8 +50,9 @@ N_SCR = 22
 (RX0, RY0, RVX0, RVY0, RTH0, RQ0,   # step start
  RX, RY, RVX, RVY, RTH, RQ,         # current stage
  RAX, RAY, RAVX, RAVY, RATH, RAQ,   # RK4 accumulators
- ) = range(18)
-N_ROC = 18
+ RCS, RSN,                          # cos, sin of RTH (func_rocket_pitch keeps them current)
+ ) = range(20)
+N_ROC = 20
 
 # out[b, :] -- summary outputs (see miclic.outputs.SUMMARY); status codes below
 (O_STATUS, O_RANGE, O_TFLIGHT, O_PEAKT, O_PEAKT_T, O_SEG_BURN, O_TFULL, O_VY_FULL, O_AOA_MAX,
