@@ -6,9 +6,10 @@ column], so one simulation's chain is one contiguous block (measured 6-7x faster
 """
 
 # info_f[b, :] -- float64 parameters of simulation b (SI units)
+# (the line's drag coefficients and the pick-up factor are folded into seg, per segment)
 (G, RHO, WIND, M0, MPROP, CEFF, J0, JB, XCG, DROCK, CD0, CD2, CLA, CMA, CMQ,
- LSEG, CN, CT, KG, CG, MU, VF, BETA, KA, CA, ELEV, V0, DT, TMAX, TIMPACT, TBURN, ITOTAL) = range(32)
-N_INFO_F = 32
+ LSEG, KG, CG, MU, VF, KA, CA, ELEV, V0, DT, TMAX, TIMPACT, TBURN, ITOTAL) = range(29)
+N_INFO_F = 29
 
 # info_i[b, :] -- int32 parameters
 (NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI,

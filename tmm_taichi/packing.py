@@ -80,9 +80,8 @@ def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
         f[L.M0], f[L.MPROP], f[L.CEFF] = r.mass, r.propellant_mass, sc.effective_exhaust_velocity
         f[L.J0], f[L.JB], f[L.XCG], f[L.DROCK] = r.inertia, r.inertia_burnout, r.x_cg, r.diameter
         f[L.CD0], f[L.CD2], f[L.CLA], f[L.CMA], f[L.CMQ] = a.cd0, a.cd2, a.cla, a.cma, a.cmq
-        f[L.LSEG], f[L.CN], f[L.CT] = ln.segment_length, ln.cn, ln.ct
+        f[L.LSEG] = ln.segment_length
         f[L.KG], f[L.CG], f[L.MU], f[L.VF] = gr.stiffness, gr.damping, gr.friction, gr.friction_velocity
-        f[L.BETA] = sc.pullout.beta
         f[L.KA], f[L.CA] = sc.arrest.stiffness, sc.arrest.damping
         f[L.ELEV], f[L.V0] = math.radians(sc.launch.elevation_deg), sc.launch.speed
         f[L.DT], f[L.TMAX], f[L.TIMPACT] = sc.integration.dt, sc.integration.t_max, sc.integration.impact_after
@@ -98,7 +97,6 @@ def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
         i[L.NPHI] = len(sc.outputs.phi_segments)
         i[L.NROWS] = nmax + 1
         lam, dia = ln.segment_properties()
-        n = len(lam)
         seg[b, :, :] = _segment_constants(np.asarray(lam), np.asarray(dia), sc, nmax + 1)
         times, forces = np.asarray(sc.thrust.times_s), np.asarray(sc.thrust.thrust_N)
         np_ = len(times)
