@@ -2,11 +2,12 @@
 # Instructions per segment-stage of the TMM kernel, counted exactly by callgrind (timings on this
 # machine drift by 2x; instruction counts do not).
 #
-#   bash benchmarks/count_instructions.sh
+#   bash benchmarks/count_instructions.sh              # t = 0.5 to 1.0 s: deployment, ~35 segments
+#   T1=3.0 T2=3.5 bash benchmarks/count_instructions.sh  # the whole line out, 150 segments
 #
-# Runs paper_2019 case 1 to t_max = 0.5 s and to 1.0 s under valgrind's callgrind (a few minutes
-# each) and divides the difference in instructions of the JIT-compiled kernel (and, apart, of
-# libm) by the difference in segment-stages, so start-up and compilation cancel out. Needs valgrind.
+# Runs paper_2019 case 1 to t_max = T1 and to T2 under valgrind's callgrind (a few minutes each)
+# and divides the difference in instructions of the JIT-compiled kernel (and, apart, of libm) by
+# the difference in segment-stages, so start-up and compilation cancel out. Needs valgrind.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 py=$(python3 -c 'import sys; print(sys.executable)')  # the real interpreter, not a pyenv shim
@@ -21,8 +22,8 @@ runtime.init("cpu", cpu_threads=1, offline_cache=True)
 sc = miclic.load_scenario("paper_2019", {"thrust.case": 1, "integration.t_max": float(sys.argv[1])})
 print("segment_stages", simulate_batch([sc]).segment_stages)
 PY
-"$py" "$tmp/run.py" 0.5 > /dev/null  # fill Taichi's offline cache first
-for t in 0.5 1.0; do
+"$py" "$tmp/run.py" ${T1:-0.5} > /dev/null  # fill Taichi's offline cache first
+for t in ${T1:-0.5} ${T2:-1.0}; do
   valgrind --tool=callgrind --callgrind-out-file="$tmp/cg.$t" "$py" "$tmp/run.py" "$t" > "$tmp/log.$t" 2>&1
   ss=$(awk '/^segment_stages/ {print $2}' "$tmp/log.$t")
   # JIT code has no symbols and no object file: callgrind lists it as ???:0x... [???]
