@@ -224,13 +224,15 @@ def _row(case, quantity, unit, a, ref, b, tol_text, passed, ta, tb, abs_diff=Non
                 rel_diff=rel_diff, tolerance=tol_text, passed=bool(passed), tmm_time_s=ta, reference_time_s=tb)
 
 
+def _reference_runs(cr: CaseRuns):
+    """(name, run) of each of the case's references that was run, in the case's order."""
+    return [(ref, cr.runs[ref]) for ref in cr.case.references if ref in cr.runs]
+
+
 def compare_chain(cr: CaseRuns) -> list[dict]:
     case, tmm = cr.case, cr.runs["tmm"]
     rows = []
-    for ref in case.references:
-        if ref not in cr.runs:
-            continue
-        r = cr.runs[ref]
+    for ref, r in _reference_runs(cr):
         tol = TOL_CHAIN_KANE_RAD if ref == "kane" else TOL_CHAIN_EXUDYN_RAD
         for k in case.scenario.outputs.phi_segments:
             col = f"phi_{k}"
@@ -250,10 +252,7 @@ def compare_chain(cr: CaseRuns) -> list[dict]:
 def compare_paper(cr: CaseRuns) -> list[dict]:
     case, tmm = cr.case, cr.runs["tmm"]
     rows = []
-    for ref in case.references:
-        if ref not in cr.runs:
-            continue
-        r = cr.runs[ref]
+    for ref, r in _reference_runs(cr):
         for q, tol in PAPER_TOLERANCES.items():
             a, b = _num(tmm.summary.get(q)), _num(r.summary.get(q))
             rows.append(_row(case.name, q, UNITS[q], a, ref, b, tol.text(), tol.passes(a, b), tmm.wall_time_s,

@@ -91,9 +91,10 @@ def func_next_breakpoint(thr: ti.template(), b, npts, t, tol):
 
 @ti.func
 def func_pass_params(b, info_f: ti.template(), info_i: ti.template()):
-    """What a pass over the segments reads per segment, read once per pass: [segment length m,
-    wind m/s, ground on (1/0), k_g N/m, c_g N s/m, mu, v_f m/s]. In registers, not reloaded:
-    every store to the scratch array could alias the parameter array as far as LLVM knows."""
+    """The parameters the loads pass reads for every segment, read once per pass: [segment
+    length m, wind m/s, ground on (1/0), k_g N/m, c_g N s/m, mu, v_f m/s]. (Reading them per
+    segment instead made no measurable difference; this keeps the per-segment functions free of
+    the parameter arrays.)"""
     return ti.Vector([info_f[b, LSEG], info_f[b, WIND], ti.cast(info_i[b, GROUND_ON], ti.f64),
                       info_f[b, KG], info_f[b, CG], info_f[b, MU], info_f[b, VF]])
 
@@ -407,7 +408,9 @@ def func_pass_forward(b, rows, n, s, h, want_energy, ab, info_f: ti.template(), 
             sd = 0.0
             cd = 0.0
             if ad <= 0.01:
-                d2 = d * d  # series to d^5 / d^6: within an ulp for |d| <= 0.01
+                # series to d^5 / d^6: within an ulp for |d| <= 0.01, the common case; the longer
+                # func_sincos_small for every |d| <= 0.2 was 4 % slower (measured A/B)
+                d2 = d * d
                 # multiplications by reciprocals: without fast-math a division by a constant stays a division
                 sd = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20]))
                 cd = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30]))
