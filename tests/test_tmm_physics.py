@@ -119,15 +119,15 @@ def test_rotated_cos_sin_stay_on_the_angle(tmm, which):
     thousands of steps the pair must still be the cosine and sine of the integrated angle."""
     from tmm_taichi import layout as L
     from tmm_taichi.packing import pack
-    from tmm_taichi.runtime import get_kernel
+    from tmm_taichi.runtime import get_kernel, lanes
 
     sc = chain(20, **{"outputs.phi_segments": [1]}) if which == "chain" else \
         paper(1, **{"integration.t_max": 3.0, "outputs.phi_segments": [1]})
-    packed = pack([sc], [])
+    packed = pack([sc], [], lanes())
     get_kernel()(*packed.kernel_args())
     n = int(packed.out[0, L.O_NDEP])
     assert n > 10 and packed.out[0, L.O_NSTEPS] >= 2000
-    phi, c, s = (packed.scr[0, :n, col] for col in (L.PHI, L.CS, L.SN))
+    phi, c, s = (packed.segment_state(0)[:n, col] for col in (L.PHI, L.CS, L.SN))
     assert np.max(np.abs(c - np.cos(phi))) < 1e-12
     assert np.max(np.abs(s - np.sin(phi))) < 1e-12
     assert np.max(np.abs(c * c + s * s - 1.0)) < 1e-14

@@ -20,7 +20,7 @@ from miclic.scenario import Scenario
 
 from . import layout as L
 from .packing import pack
-from .runtime import current_arch, get_kernel, init, note_compile, timer
+from .runtime import current_arch, get_kernel, init, lanes, note_compile, timer
 
 log = logging.getLogger(__name__)
 
@@ -58,7 +58,7 @@ class SimResult:
 
 def simulate_batch(scenarios: Sequence[Scenario], history: bool | Sequence[int] = False,
                    arch: str | None = None) -> BatchResult:
-    """Run every scenario in one kernel launch (one thread per simulation).
+    """Run every scenario in one kernel launch (one thread per group of runtime.lanes() simulations).
 
     history: True for all, False for none, or the indices of the simulations to record.
     arch: 'cpu' or 'cuda'; defaults to the arch already initialised, else 'cpu'.
@@ -80,7 +80,7 @@ def simulate_batch(scenarios: Sequence[Scenario], history: bool | Sequence[int] 
         bad = [i for i in history_of if not 0 <= i < len(scenarios)]
         if bad:
             raise ValueError(f"history indices {bad} are outside the batch of {len(scenarios)}")
-    packed = pack(scenarios, history_of)
+    packed = pack(scenarios, history_of, lanes())
     kernel = get_kernel()
     t0 = timer()
     kernel(*packed.kernel_args())
@@ -89,9 +89,10 @@ def simulate_batch(scenarios: Sequence[Scenario], history: bool | Sequence[int] 
     ti.sync()
     wall = timer() - t0
     note_compile(wall)
-    return BatchResult(summary=_summary(scenarios, packed.out), histories=_histories(scenarios, packed),
+    out = packed.out[: packed.n_sims]
+    return BatchResult(summary=_summary(scenarios, out), histories=_histories(scenarios, packed),
                        snapshots=_snapshots(packed), wall_s=wall, arch=current_arch(),
-                       segment_stages=float(packed.out[:, L.O_SEGSTAGES].sum()))
+                       segment_stages=float(out[:, L.O_SEGSTAGES].sum()))
 
 
 def simulate(scenario: Scenario, history: bool = True, arch: str | None = None) -> SimResult:

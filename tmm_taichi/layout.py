@@ -1,8 +1,10 @@
 """Column indices of the packed arrays the kernel reads and writes.
 
-Every simulation of a batch is one row of each array; per-segment data is [simulation, segment,
-column], so one simulation's chain is one contiguous block (measured 6-7x faster on CPU than
-[segment, simulation]).
+Every simulation of a batch is one row of each per-simulation array. The simulations run in
+groups of LANES (4 on the CPU: one AVX2 register of float64; 1 on a GPU), one group per thread, in
+lockstep: per-segment data is [group, segment, column, lane], so the group's four values of one
+column of one segment are one vector load, and one group's chains are one contiguous block
+(per-simulation blocks were measured 6-7x faster on the CPU than [segment, simulation]).
 """
 
 # info_f[b, :] -- float64 parameters of simulation b (SI units)
@@ -15,9 +17,10 @@ N_INFO_F = 29
 (NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI,
  NROWS) = range(9)  # NROWS: rows per simulation in the flat per-segment arrays (N_max + 1)
 N_INFO_I = 9
-KIND_MICLIC, KIND_PINNED = 0, 1
+KIND_MICLIC, KIND_PINNED, KIND_PAD = 0, 1, 2  # KIND_PAD: an empty lane filling the last group
 
-# seg[b, i, :] -- per-segment constants (flat in the kernel: seg[(b * rows + i) * N_SEG + column]),
+# seg[g, i, :, lane] -- per-segment constants of simulation b = g * LANES + lane (flat in the kernel:
+# seg[(g * rows + i) * N_SEG + column] is the vector of the group's lanes),
 # the products the sweeps use folded at packing time (same association as the kernel formulas)
 (SEG_MASS,      # m, kg
  SEG_HALFM,     # m / 2, kg
@@ -33,7 +36,7 @@ N_SEG = 7
 TP_T, TP_F, TP_I = range(3)
 N_TP = 3
 
-# scr[b, i, :] -- per-segment working state (flat in the kernel, like seg)
+# scr[g, i, :, lane] -- per-segment working state (flat in the kernel, like seg)
 (PHI0, OM0,     # state at the start of the (sub)step: angle rad, rate rad/s
  PHI, OM,       # state of the current RK4 stage
  AP, AO,        # RK4 accumulators: sum of w_s * dphi/dt, w_s * domega/dt
@@ -54,6 +57,17 @@ N_SCR = 22
  RCS, RSN,                          # cos, sin of RTH (func_rocket_pitch keeps them current)
  ) = range(20)
 N_ROC = 20
+
+# ctl[b, :] -- the time loop's per-simulation control state (the lanes of a group advance in
+# lockstep, one substep attempt each per round, but each keeps its own time, step and events)
+(CT_T, CT_K, CT_AT_GRID, CT_LAST_HIST, CT_VALID, CT_MODE, CT_IT, CT_H, CT_HFULL,
+ CT_TA, CT_GA, CT_TB, CT_GB, CT_GSTART, CT_DONE, CT_FIN, CT_SNAP_PENDING, CT_KP, CT_NITER, CT_N,
+ CT_WDENOM, CT_HROW,
+ CT_KB,  # 5 columns: K_1 (xx, xy, yy) and b_1 (x, y) of the stage's backward sweep
+ ) = range(23)
+CT_AB = CT_KB + 5  # 2 columns: a_B of the stage, m/s^2
+CT_FW = CT_AB + 2  # 5 columns: the forward sweep's [tail ax, tail ay, tail x, tail y, energy]
+N_CTL = CT_FW + 5
 
 # out[b, :] -- summary outputs (see miclic.outputs.SUMMARY); status codes below
 (O_STATUS, O_RANGE, O_TFLIGHT, O_PEAKT, O_PEAKT_T, O_SEG_BURN, O_TFULL, O_VY_FULL, O_AOA_MAX,

@@ -1,4 +1,7 @@
-"""Scenarios -> the packed numpy arrays the kernel reads (see layout.py)."""
+"""Scenarios -> the packed numpy arrays the kernel reads (see layout.py).
+
+The batch is padded to whole groups of lanes with empty simulations (KIND_PAD) that finish
+before their first step; their rows come after the real ones and are dropped by the driver."""
 
 from __future__ import annotations
 
@@ -12,10 +15,24 @@ from miclic.scenario import Scenario
 from . import layout as L
 
 
+def aligned_zeros(shape: tuple[int, ...], align: int = 64) -> np.ndarray:
+    """float64 zeros whose data starts on an `align`-byte boundary: the kernel's vector loads and
+    stores of the per-segment arrays assume 32 (a misaligned one crashes)."""
+    n = int(np.prod(shape))
+    raw = np.zeros(n * 8 + align, dtype=np.uint8)
+    skip = (-raw.ctypes.data) % align
+    return raw[skip: skip + n * 8].view(np.float64).reshape(shape)
+
+
 @dataclass
 class Packed:
-    """The kernel's arrays for one batch (all host numpy; passed to the kernel by reference on CPU)."""
+    """The kernel's arrays for one batch (all host numpy; passed to the kernel by reference on CPU).
 
+    Per-simulation arrays have one row per lane of every group (real simulations first); seg and
+    scr are [group, segment row, column, lane]."""
+
+    n_sims: int  # real simulations (the rows after them are padding)
+    lanes: int
     info_f: np.ndarray
     info_i: np.ndarray
     seg: np.ndarray
@@ -23,15 +40,21 @@ class Packed:
     phi_idx: np.ndarray
     scr: np.ndarray
     roc: np.ndarray
+    ctl: np.ndarray
     out: np.ndarray
     hist: np.ndarray
     snap: np.ndarray
     history_of: list[int]  # simulation index of each history slot
 
     def kernel_args(self):
-        # the per-segment arrays go in flat (views: the kernel writes into self.scr)
-        return (self.info_f, self.info_i, self.seg.reshape(-1), self.thr, self.phi_idx, self.scr.reshape(-1),
-                self.roc, self.out, self.hist, self.snap)
+        # the per-segment arrays go in flat, one lane vector per item (views: the kernel writes
+        # into self.scr)
+        return (self.info_f, self.info_i, self.seg.reshape(-1, self.lanes), self.thr, self.phi_idx,
+                self.scr.reshape(-1, self.lanes), self.roc, self.ctl, self.out, self.hist, self.snap)
+
+    def segment_state(self, sim: int) -> np.ndarray:
+        """scr of simulation `sim`: [segment row, column] (layout.PHI ...), a view."""
+        return self.scr[sim // self.lanes, :, :, sim % self.lanes]
 
 
 def history_samples(sc: Scenario) -> int:
@@ -61,17 +84,24 @@ def _segment_constants(lam: np.ndarray, dia: np.ndarray, sc: Scenario, rows: int
     return out
 
 
-def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
-    nb = len(scenarios)
+def pack(scenarios: list[Scenario], history_of: list[int], n_lanes: int) -> Packed:
+    n_sims = len(scenarios)
+    groups = -(-n_sims // n_lanes)
+    nb = groups * n_lanes
     nmax = max(max(sc.line.n_segments for sc in scenarios), 1)
     pmax = max(max(len(sc.thrust.times_s) for sc in scenarios), 2)
     phimax = max(max(len(sc.outputs.phi_segments) for sc in scenarios), 1)
     info_f = np.zeros((nb, L.N_INFO_F))
     info_i = np.zeros((nb, L.N_INFO_I), dtype=np.int32)
-    seg = np.zeros((nb, nmax + 1, L.N_SEG))  # +1: the "next segment" of a full line reads row n
+    rows = nmax + 1  # +1: the "next segment" of a full line reads row n
+    seg = aligned_zeros((groups, rows, L.N_SEG, n_lanes))
     thr = np.zeros((nb, pmax, L.N_TP))
     phi_idx = np.zeros((nb, phimax), dtype=np.int32)
     slot_of = {sim: k for k, sim in enumerate(history_of)}
+    info_i[:, L.KIND] = L.KIND_PAD
+    info_i[:, L.NROWS] = rows
+    info_i[:, L.HSLOT] = -1
+    info_f[:, L.DT] = 1.0
     for b, sc in enumerate(scenarios):
         env, r, a, ln, gr = sc.environment, sc.rocket, sc.rocket_aero, sc.line, sc.ground
         pinned = sc.kind == "pinned_chain"
@@ -95,9 +125,8 @@ def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
         i[L.HSLOT] = slot_of.get(b, -1)
         i[L.HEVERY] = sc.outputs.history_every
         i[L.NPHI] = len(sc.outputs.phi_segments)
-        i[L.NROWS] = nmax + 1
         lam, dia = ln.segment_properties()
-        seg[b, :, :] = _segment_constants(np.asarray(lam), np.asarray(dia), sc, nmax + 1)
+        seg[b // n_lanes, :, :, b % n_lanes] = _segment_constants(np.asarray(lam), np.asarray(dia), sc, rows)
         times, forces = np.asarray(sc.thrust.times_s), np.asarray(sc.thrust.thrust_N)
         np_ = len(times)
         thr[b, :np_, L.TP_T] = times
@@ -105,10 +134,13 @@ def pack(scenarios: list[Scenario], history_of: list[int]) -> Packed:
         thr[b, 1:np_, L.TP_I] = np.cumsum(0.5 * (forces[1:] + forces[:-1]) * np.diff(times))
         thr[b, np_:, L.TP_T] = times[-1]
         phi_idx[b, : len(sc.outputs.phi_segments)] = np.asarray(sc.outputs.phi_segments, dtype=np.int32) - 1
+    for b in range(n_sims, nb):  # padding lanes: finite constants (a copy of the group's first)
+        seg[b // n_lanes, :, :, b % n_lanes] = seg[b // n_lanes, :, :, 0]
     nh = max(len(history_of), 1)
     hrows = max([history_samples(scenarios[s]) for s in history_of] or [1])
     hist = np.full((nh, hrows, L.N_HIST_FIXED + phimax), np.nan)
     snap = np.full((nh, 2, nmax + 1, 4), np.nan)
-    return Packed(info_f, info_i, seg, thr, phi_idx,
-                  scr=np.zeros((nb, nmax + 1, L.N_SCR)), roc=np.zeros((nb, L.N_ROC)),
-                  out=np.zeros((nb, L.N_OUT)), hist=hist, snap=snap, history_of=list(history_of))
+    return Packed(n_sims, n_lanes, info_f, info_i, seg, thr, phi_idx,
+                  scr=aligned_zeros((groups, rows, L.N_SCR, n_lanes)), roc=np.zeros((nb, L.N_ROC)),
+                  ctl=np.zeros((nb, L.N_CTL)), out=np.zeros((nb, L.N_OUT)), hist=hist, snap=snap,
+                  history_of=list(history_of))

@@ -15,6 +15,7 @@ log = logging.getLogger(__name__)
 _state: dict = {"arch": None, "kernel": None, "compile_s": None}
 ARCHS = ("cpu", "cuda")
 CPU_CHUNK = 512  # Taichi's smallest CPU work chunk, in loop iterations (see kernel.make_kernel)
+CPU_LANES = 4  # simulations per CPU thread, side by side in AVX2 registers (see lanes.py)
 
 
 def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bool = True) -> str:
@@ -33,6 +34,8 @@ def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bo
         raise RuntimeError(f"Taichi is already initialised for {_state['arch']!r} in this process; cannot switch to {arch!r}")
     kwargs = dict(arch=ti.cpu if arch == "cpu" else ti.cuda, default_fp=ti.f64, default_ip=ti.i32,
                   fast_math=False,  # keeps NaN checks and IEEE results (bit-identical batches)
+                  # on the CPU: the lanes' vectors compile to LLVM vector code (lanes.py)
+                  real_matrix_scalarize=arch != "cpu",
                   offline_cache=offline_cache)  # log level from TI_LOG_LEVEL (set to warn in __init__)
     if cpu_threads:
         kwargs["cpu_max_num_threads"] = cpu_threads
@@ -56,13 +59,19 @@ def cpu_threads() -> int:
     return _state.get("threads") or os.cpu_count() or 1
 
 
+def lanes() -> int:
+    """Simulations per thread for the initialised arch (4 on the CPU, 1 on a GPU)."""
+    return CPU_LANES if _state["arch"] == "cpu" else 1
+
+
 def get_kernel():
     """The compiled batch kernel for the initialised arch (compiled on first launch)."""
     if _state["kernel"] is None:
         from .kernel import make_kernel
 
         cpu = _state["arch"] == "cpu"
-        _state["kernel"] = make_kernel(block_dim=1 if cpu else 64, pad=CPU_CHUNK if cpu else 1)
+        _state["kernel"] = make_kernel(block_dim=1 if cpu else 64, pad=CPU_CHUNK if cpu else 1,
+                                       n_lanes=lanes())
     return _state["kernel"]
 
 

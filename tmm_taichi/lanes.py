@@ -1,0 +1,52 @@
+"""How many simulations one thread runs side by side, and the small vector helpers for them.
+
+On the CPU a thread runs a group of LANES = 4 simulations in lockstep: every per-segment value is
+a 4-vector of float64 (one AVX2 register), so each instruction of the three passes over the chain
+serves four simulations. On a GPU LANES = 1 (a thread per simulation, Taichi's usual mapping).
+
+Taichi 1.7 compiles these vectors to LLVM vector code only with `real_matrix_scalarize=False`
+(runtime.init sets it on the CPU), and then has no unary operations on vectors (negation, abs,
+sqrt, casts: "Not supported" or an LLVM assertion at compile time) and no working reductions
+(`v.sum()`, `v.max()` of an int vector returned 0). Hence `x * -1.0` for -x, func_vabs, and the
+static loops over lanes below. Vector loads and stores assume 32-byte alignment: packing.py
+allocates the per-segment arrays aligned.
+"""
+
+import taichi as ti
+
+LANES = 4  # set by kernel.make_kernel before the kernel is compiled (one value per process)
+
+
+@ti.func
+def func_lanes(arr: ti.template(), g, col):
+    """The vector [arr[b, col] for the simulations b of group g]."""
+    return ti.Vector([arr[g * LANES + q, col] for q in ti.static(range(LANES))])
+
+
+@ti.func
+def func_vfill(x):
+    return ti.Vector([x for _ in ti.static(range(LANES))])
+
+
+@ti.func
+def func_vabs(x):
+    """|x| lane by lane (exact: the larger of x and -x)."""
+    return ti.max(x, x * -1.0)
+
+
+@ti.func
+def func_any(m):
+    """1 if any lane of the int vector m is non-zero."""
+    r = 0
+    for q in ti.static(range(LANES)):
+        if m[q] != 0:
+            r = 1
+    return r
+
+
+@ti.func
+def func_max_lane(v):
+    r = 0
+    for q in ti.static(range(LANES)):
+        r = ti.max(r, v[q])
+    return r

@@ -1,0 +1,326 @@
+"""The three passes over the chain of one RK4 stage, for a group of lanes at once (MODEL.md 6).
+
+  backward, tail -> rocket (func_pass_riccati): the Riccati coefficients K_i, b_i of
+  f_i = K_i a_I + b_i;
+  forward, rocket -> tail (func_pass_forward): angular accelerations, the RK4 update of each
+  segment and the next stage's sine/cosine;
+  loads, rocket -> tail (func_pass_loads): hinge positions, velocities and loads of a stage state.
+
+Every value here is a vector over the group's lanes (lanes.py). Lane q takes part in segment i
+while i < nv[q] (its deployed segments; 0 once it has finished); the passes run to the longest
+chain of the group, and what a lane computes past its own tail never reaches its results: the
+recurrences carry on through ti.select, and every column a row's next use reads is written again
+first (a new segment gets PHI, OM, PHI0, OM0 at deployment, then a loads pass with trig). So a
+simulation's numbers do not depend on its neighbours, bit for bit (tests/test_tmm_batch.py).
+
+Point loads at an output point (ground, pull-out, arrest) enter the backward sweep as a shift of
+b (the next body "pulls" with -G), which is the same as adding the load and its moment about
+the centroid to that segment.
+
+Each column of one segment of the group is one vector: scr[(g * rows + i) * N_SCR + column].
+Never write `array[i] += v` on the arrays: Taichi compiles an augmented assignment to a global
+array as an atomic add (a `lock cmpxchg` loop for float64 on x86); `a[i] = a[i] + v` is a plain
+load and store (one thread owns each group's rows).
+"""
+
+import math
+
+import taichi as ti
+
+from . import lanes
+from .lanes import func_any, func_lanes, func_vabs, func_vfill
+from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
+from .rocket import func_base_point
+
+INV = {k: 1.0 / k for k in (6, 12, 20, 30, 42, 56, 72, 90, 110, 132)}  # reciprocals folded at compile time
+
+
+@ti.func
+def func_seg_energy(m, l, g, om, vxi, vyi, yi, vxo, vyo, yo):
+    """Kinetic + potential energy of a segment (mass m kg, length l m, rate om rad/s) with input
+    point velocity (vxi, vyi) m/s and height yi m, output point (vxo, vyo), yo, J (y = 0 datum).
+    Scalars or lane vectors alike."""
+    vcx = 0.5 * (vxi + vxo)
+    vcy = 0.5 * (vyi + vyo)
+    return 0.5 * m * (vcx * vcx + vcy * vcy) + m * l * l / 24.0 * om * om + m * g * 0.5 * (yi + yo)
+
+
+@ti.func
+def func_tail_load(g, q, rows, n, x, y, vx, vy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
+    """Add the point load on lane q's tail (output of segment n: x, y m, vx, vy m/s) to that
+    segment's ground load: the pull-out resistance of the next segment while one is left, else
+    the arrest."""
+    b = g * lanes.LANES + q
+    if n > 0:
+        gx = 0.0
+        gy = 0.0
+        if n < info_i[b, NTOT]:
+            coef = -seg[(g * rows + n) * N_SEG + SEG_PULL][q] * ti.sqrt(vx * vx + vy * vy)
+            gx = coef * vx
+            gy = coef * vy
+        elif info_i[b, ARREST_ON] != 0:
+            gx = -info_f[b, KA] * x - info_f[b, CA] * vx
+            gy = -info_f[b, KA] * y - info_f[b, CA] * vy
+        o = (g * rows + n - 1) * N_SCR
+        scr[o + GX][q] = scr[o + GX][q] + gx
+        scr[o + GY][q] = scr[o + GY][q] + gy
+
+
+@ti.func
+def func_pass_loads(g, rows, nv, nmax, trig, keep_points, want_energy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template()):
+    """Geometry and loads of every deployed segment for the current stage state, from the rocket
+    base down the line: the output points (stored if keep_points: step-start states, read by the
+    diagnostics), the centroid load (gravity + aero) and the point load at the output (ground;
+    then the tail's pull-out or arrest). trig[q]: lane q takes cos/sin of PHI (after a restart
+    or a deployment), else the CS/SN the forward sweep stored. Writes each lane's tail x, y m and
+    (if want_energy) line energy J to ctl[b, CT_FW + 2 ...]."""
+    l = func_lanes(info_f, g, LSEG)
+    wind = func_lanes(info_f, g, WIND)
+    grav = func_lanes(info_f, g, G)
+    gnd = func_lanes(info_i, g, GROUND_ON)
+    px = func_vfill(0.0)
+    py = func_vfill(0.0)
+    vx = func_vfill(0.0)
+    vy = func_vfill(0.0)
+    for q in ti.static(range(lanes.LANES)):
+        p = func_base_point(g * lanes.LANES + q, info_f, info_i, roc)
+        px[q] = p[0]
+        py[q] = p[1]
+        vx[q] = p[2]
+        vy[q] = p[3]
+    tx, ty, tvx, tvy = px, py, vx, vy  # the tail point (output of each lane's last segment)
+    energy = func_vfill(0.0)
+    any_trig = func_any(trig)
+    for i in range(nmax):
+        act = nv > i
+        o = (g * rows + i) * N_SCR
+        os = (g * rows + i) * N_SEG
+        c = scr[o + CS]
+        sn = scr[o + SN]
+        if any_trig:
+            phi = scr[o + PHI]
+            for q in ti.static(range(lanes.LANES)):
+                if trig[q] != 0 and i < nv[q]:
+                    c[q] = ti.cos(phi[q])
+                    sn[q] = ti.sin(phi[q])
+            scr[o + CS] = c
+            scr[o + SN] = sn
+        om = scr[o + OM]
+        ox = px + l * c
+        oy = py + l * sn
+        ovx = vx - l * om * sn
+        ovy = vy + l * om * c
+        # cross-flow aerodynamics at the centroid, on the air-relative velocity
+        cvx = 0.5 * (vx + ovx) - wind
+        cvy = 0.5 * (vy + ovy)
+        # tangential and normal components (along (c, s) and n = (-s, c)); |v_n| is |vn|, no sqrt
+        vt = cvx * c + cvy * sn
+        vn = cvy * c - cvx * sn
+        fn = seg[os + SEG_QN] * -1.0 * func_vabs(vn) * vn
+        ft = seg[os + SEG_QT] * -1.0 * func_vabs(vt) * vt
+        scr[o + FX] = ft * c - fn * sn
+        scr[o + FY] = ft * sn + fn * c - seg[os + SEG_WEIGHT]
+        gx = func_vfill(0.0)
+        gy = func_vfill(0.0)
+        below = 0
+        for q in ti.static(range(lanes.LANES)):
+            if i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
+                below = 1
+        if below:  # rare (1.2 % of segment evaluations in paper case 1): one lane at a time
+            for q in ti.static(range(lanes.LANES)):
+                b = g * lanes.LANES + q
+                if i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
+                    nrm = ti.max(0.0, -info_f[b, KG] * oy[q] - info_f[b, CG] * ovy[q])
+                    gy[q] = nrm
+                    gx[q] = -info_f[b, MU] * nrm * ti.tanh(ovx[q] / info_f[b, VF])
+        if keep_points:
+            scr[o + PX] = ox
+            scr[o + PY] = oy
+            scr[o + VX] = ovx
+            scr[o + VY] = ovy
+        scr[o + GX] = gx
+        scr[o + GY] = gy
+        if want_energy:
+            e = func_seg_energy(seg[os + SEG_MASS], l, grav, om, vx, vy, py, ovx, ovy, oy)
+            energy = ti.select(act, energy + e, energy)
+        tx = ti.select(act, ox, tx)
+        ty = ti.select(act, oy, ty)
+        tvx = ti.select(act, ovx, tvx)
+        tvy = ti.select(act, ovy, tvy)
+        px, py, vx, vy = ox, oy, ovx, ovy
+    for q in ti.static(range(lanes.LANES)):
+        func_tail_load(g, q, rows, nv[q], tx[q], ty[q], tvx[q], tvy[q], info_f, info_i, seg, scr)
+        b = g * lanes.LANES + q
+        ctl[b, CT_FW + 2] = tx[q]
+        ctl[b, CT_FW + 3] = ty[q]
+        ctl[b, CT_FW + 4] = energy[q]
+
+
+@ti.func
+def func_pass_riccati(g, rows, nv, nmax, info_f: ti.template(), seg: ti.template(), scr: ti.template(), ctl: ti.template()):
+    """Backward sweep from each free tail: writes [Kxx, Kxy, Kyy, bx, by] of segment 1 (of the
+    rocket base when no segment is out) to ctl[b, CT_KB ...]."""
+    l = func_lanes(info_f, g, LSEG)
+    kxx = func_vfill(0.0)
+    kxy = func_vfill(0.0)
+    kyy = func_vfill(0.0)
+    bx = func_vfill(0.0)
+    by = func_vfill(0.0)
+    ll = l * l
+    for j in range(nmax):
+        i = nmax - 1 - j
+        act = nv > i
+        o = (g * rows + i) * N_SEG
+        p = (g * rows + i) * N_SCR
+        m = seg[o + SEG_MASS]
+        hm = seg[o + SEG_HALFM]
+        c = scr[p + CS]
+        s = scr[p + SN]
+        om = scr[p + OM]
+        om2 = om * om
+        fx = scr[p + FX]
+        fy = scr[p + FY]
+        bxi = bx - scr[p + GX]
+        byi = by - scr[p + GY]
+        # n^T K n from the squares of (c, s), which do not wait for K: the shortest path from K to
+        # the next K (the sweep's critical path, with the division on it)
+        qk = (kxx * (ll * s * s) + kyy * (ll * c * c)) - kxy * (ll * 2.0 * s * c)
+        nx = s * -1.0
+        ny = c
+        knx = kxx * nx + kxy * ny
+        kny = kxy * nx + kyy * ny
+        kex = kxx * c + kxy * s
+        key = kxy * c + kyy * s
+        wx = l * (hm * nx + knx)
+        wy = l * (hm * ny + kny)
+        idn = 1.0 / (seg[o + SEG_IA] + qk)
+        hh = 0.5 * l * ((nx * fx + ny * fy) + 2.0 * om2 * l * (nx * kex + ny * key) - 2.0 * (nx * bxi + ny * byi)) * idn
+        scr[p + WX] = wx
+        scr[p + WY] = wy
+        scr[p + IDN] = idn
+        scr[p + HH] = hh
+        kxx, kxy, kyy = (ti.select(act, (m + kxx) - wx * wx * idn, kxx), ti.select(act, kxy - wx * wy * idn, kxy),
+                         ti.select(act, (m + kyy) - wy * wy * idn, kyy))
+        bx, by = (ti.select(act, wx * hh - om2 * l * (hm * c + kex) + bxi - fx, bx),
+                  ti.select(act, wy * hh - om2 * l * (hm * s + key) + byi - fy, by))
+    for q in ti.static(range(lanes.LANES)):
+        b = g * lanes.LANES + q
+        ctl[b, CT_KB + 0] = kxx[q]
+        ctl[b, CT_KB + 1] = kxy[q]
+        ctl[b, CT_KB + 2] = kyy[q]
+        ctl[b, CT_KB + 3] = bx[q]
+        ctl[b, CT_KB + 4] = by[q]
+
+
+@ti.func
+def func_sincos_small(d):
+    """(sin d, cos d) by Taylor series, exact to rounding for |d| <= 0.2 (the caller checks)."""
+    d2 = d * d
+    sn = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20] * (1.0 - d2 * INV[42] * (1.0 - d2 * INV[72] * (1.0 - d2 * INV[110])))))
+    cs = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30] * (1.0 - d2 * INV[56] * (1.0 - d2 * INV[90] * (1.0 - d2 * INV[132])))))
+    return ti.Vector([sn, cs])
+
+
+@ti.func
+def func_rotate_far(d, phin, c0, s0, s):
+    """[cos, sin] of phin = phi0 + d for one lane whose |d| is over 0.01: by rotation of
+    (c0, s0) with the longer series while |d| <= 0.2 (rescaled at the step's end, s = 3), else
+    by libm."""
+    cn = 0.0
+    sn = 0.0
+    if ti.abs(d) <= 0.2:
+        r = func_sincos_small(d)
+        cn = c0 * r[1] - s0 * r[0]
+        sn = s0 * r[1] + c0 * r[0]
+        if s == 3:
+            f = 1.5 - 0.5 * (cn * cn + sn * sn)
+            cn *= f
+            sn *= f
+    else:
+        cn = ti.cos(phin)
+        sn = ti.sin(phin)
+    return ti.Vector([cn, sn])
+
+
+@ti.func
+def func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template()):
+    """Forward sweep of stage s from a_B (ctl CT_AB): alpha_i and a_O down the chain, the RK4
+    accumulation and the next stage's cos/sin; then the loads pass of the next stage. The
+    rocket's next-stage state must already be in roc. Writes each lane's tail acceleration
+    (a_B when it has no segment out) to ctl[b, CT_FW], [b, CT_FW + 1], m/s^2."""
+    l = func_lanes(info_f, g, LSEG)
+    h = func_lanes(ctl, g, CT_H)
+    # RK4 (func_rk4_coeffs, lane by lane): weight w, next state y0 + ck k_s + ca sum(w k)
+    w = 1.0
+    if s == 1 or s == 2:
+        w = 2.0
+    ck = h * 0.5
+    ca = func_vfill(0.0)
+    if s == 2:
+        ck = h
+    elif s == 3:
+        ck = func_vfill(0.0)
+        ca = h / 6.0
+    aix = func_lanes(ctl, g, CT_AB)
+    aiy = func_lanes(ctl, g, CT_AB + 1)
+    for i in range(nmax):
+        act = nv > i
+        o = (g * rows + i) * N_SCR
+        c = scr[o + CS]
+        sn = scr[o + SN]
+        om = scr[o + OM]
+        alpha = scr[o + HH] - (scr[o + WX] * aix + scr[o + WY] * aiy) * scr[o + IDN]
+        aix, aiy = (ti.select(act, aix - (alpha * l * sn + om * om * l * c), aix),
+                    ti.select(act, aiy + (alpha * l * c - om * om * l * sn), aiy))
+        if s == 0:
+            scr[o + PHI0] = scr[o + PHI]
+            scr[o + OM0] = om
+            scr[o + C0] = c
+            scr[o + S0] = sn
+            scr[o + AP] = om
+            scr[o + AO] = alpha
+        else:
+            scr[o + AP] = scr[o + AP] + w * om
+            scr[o + AO] = scr[o + AO] + w * alpha
+        phi0 = scr[o + PHI0]
+        phin = phi0 + ck * om + ca * scr[o + AP]
+        scr[o + PHI] = phin
+        scr[o + OM] = scr[o + OM0] + ck * alpha + ca * scr[o + AO]
+        # The angle moves little in a step from phi0, whose cos/sin are known: rotate instead of
+        # calling cos/sin (libm's pair cost about a fifth of the whole flight). At the step's end the
+        # rotated pair is scaled back onto the unit circle (one Newton step of 1/sqrt), so its
+        # length never drifts; the angle it encodes drifts from phi by rounding only (1e-16 rad
+        # per step), and every deployment resets all pairs to cos/sin of phi.
+        d = phin - phi0
+        c0 = scr[o + C0]
+        s0 = scr[o + S0]
+        # series to d^5 / d^6: within an ulp for |d| <= 0.01, the common case (multiplications by
+        # reciprocals: without fast-math a division by a constant stays a division)
+        d2 = d * d
+        sd = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20]))
+        cd = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30]))
+        cn = c0 * cd - s0 * sd
+        snn = s0 * cd + c0 * sd
+        if s == 3:
+            f = 1.5 - 0.5 * (cn * cn + snn * snn)
+            cn = cn * f
+            snn = snn * f
+        ad = func_vabs(d)
+        far = 0
+        for q in ti.static(range(lanes.LANES)):
+            if i < nv[q] and ad[q] > 0.01:
+                far = 1
+        if far:  # a lane turned by more than 0.01 rad in this (sub)step: that lane apart
+            for q in ti.static(range(lanes.LANES)):
+                if i < nv[q] and ad[q] > 0.01:
+                    r = func_rotate_far(d[q], phin[q], c0[q], s0[q], s)
+                    cn[q] = r[0]
+                    snn[q] = r[1]
+        scr[o + CS] = cn
+        scr[o + SN] = snn
+    for q in ti.static(range(lanes.LANES)):
+        b = g * lanes.LANES + q
+        ctl[b, CT_FW + 0] = aix[q]
+        ctl[b, CT_FW + 1] = aiy[q]
+    no_trig = ti.Vector([0 for _ in ti.static(range(lanes.LANES))])
+    func_pass_loads(g, rows, nv, nmax, no_trig, s == 3, want_energy, info_f, info_i, seg, scr, roc, ctl)

@@ -1,0 +1,192 @@
+"""The rocket and its motor, for one simulation b (MODEL.md 2 and 3): thrust table lookups, the
+rocket's loads and its 3x3 solve against the line's Riccati coefficients, and its RK4 state."""
+
+import math
+
+import taichi as ti
+
+from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
+
+PI = math.pi
+TWO_PI = 2.0 * math.pi
+
+
+@ti.func
+def func_wrap_pi(a):
+    return a - TWO_PI * ti.floor((a + PI) / TWO_PI)
+
+
+@ti.func
+def func_is_bad(x):
+    """True for NaN and +-inf (x - x is NaN for both; needs fast_math off)."""
+    return not (x - x == 0.0)
+
+
+@ti.func
+def func_thrust_piece(thr: ti.template(), b, npts, t_mid):
+    """Index k of the thrust piece [t_k, t_k+1) holding t_mid; -1 before the table, npts-1 after."""
+    k = -1
+    for j in range(npts):
+        if thr[b, j, TP_T] <= t_mid:
+            k = j
+    return k
+
+
+@ti.func
+def func_thrust_eval(thr: ti.template(), b, npts, kp, itotal, tau):
+    """(thrust N, impulse delivered N s) at time tau on piece kp (exact for linear pieces)."""
+    f = 0.0
+    imp = 0.0
+    if kp >= npts - 1:
+        imp = itotal
+    elif kp >= 0:
+        t0 = thr[b, kp, TP_T]
+        f0 = thr[b, kp, TP_F]
+        slope = (thr[b, kp + 1, TP_F] - f0) / (thr[b, kp + 1, TP_T] - t0)
+        dtau = tau - t0
+        f = f0 + slope * dtau
+        imp = thr[b, kp, TP_I] + f0 * dtau + 0.5 * slope * dtau * dtau
+    return ti.Vector([f, imp])
+
+
+@ti.func
+def func_next_breakpoint(thr: ti.template(), b, npts, t, tol):
+    tb = 1e300
+    for j in range(npts):
+        tj = thr[b, j, TP_T]
+        if tj > t + tol and tj < tb:
+            tb = tj
+    return tb
+
+
+@ti.func
+def func_base_point(b, info_f: ti.template(), info_i: ti.template(), roc: ti.template()):
+    """Rocket base B (input of segment 1) for the current stage: [x, y, vx, vy]; P for the pinned chain."""
+    out = ti.Vector([0.0, 0.0, 0.0, 0.0])
+    if info_i[b, KIND] == KIND_MICLIC:
+        xcg = info_f[b, XCG]
+        q = roc[b, RQ]
+        c = roc[b, RCS]
+        s = roc[b, RSN]
+        out = ti.Vector([roc[b, RX] - xcg * c, roc[b, RY] - xcg * s,
+                         roc[b, RVX] + xcg * q * s, roc[b, RVY] - xcg * q * c])
+    return out
+
+
+@ti.func
+def func_rocket_solve(b, n, tau, kp, kb, pull1, info_f: ti.template(), info_i: ti.template(), thr: ti.template(), roc: ti.template()):
+    """Rocket loads and the 3x3 solve for (a_R, qdot) given f_1 = K_1 a_B + b_1 (MODEL.md 2, 6);
+    kb = [Kxx, Kxy, Kyy, bx, by]; pull1: the first segment's SEG_PULL, kg/m.
+
+    Returns [ax, ay, qdot, f1x, f1y, aoa rad, thrust N, mass kg, a_Bx, a_By, pitch inertia kg m^2]."""
+    res = ti.Vector([0.0, 0.0, 0.0, kb[3], kb[4], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    if info_i[b, KIND] == KIND_MICLIC:
+        tf = func_thrust_eval(thr, b, info_i[b, NPTS], kp, info_f[b, ITOTAL], tau)
+        thrust = tf[0]
+        burned = tf[1] / info_f[b, CEFF]
+        m = info_f[b, M0] - burned
+        jr = info_f[b, J0] + burned / info_f[b, MPROP] * (info_f[b, JB] - info_f[b, J0])
+        xcg = info_f[b, XCG]
+        th = roc[b, RTH]
+        q = roc[b, RQ]
+        ux = roc[b, RCS]
+        uy = roc[b, RSN]
+        nx = -uy
+        ny = ux
+        vax = roc[b, RVX] - info_f[b, WIND]
+        vay = roc[b, RVY]
+        speed = ti.sqrt(vax * vax + vay * vay)
+        fx = thrust * ux
+        fy = thrust * uy - m * info_f[b, G]
+        mom = 0.0
+        aoa = 0.0
+        if speed > 1e-6:
+            aoa = func_wrap_pi(th - ti.atan2(vay, vax))
+            dr = info_f[b, DROCK]
+            qs = 0.5 * info_f[b, RHO] * speed * speed * 0.25 * PI * dr * dr
+            drag = qs * (info_f[b, CD0] + info_f[b, CD2] * aoa * aoa) / speed
+            lift = qs * info_f[b, CLA] * aoa / speed
+            fx += -drag * vax - lift * vay
+            fy += -drag * vay + lift * vax
+            mom = qs * dr * (info_f[b, CMA] * aoa + info_f[b, CMQ] * q * dr / (2.0 * speed))
+        kxx = kb[0]
+        kxy = kb[1]
+        kyy = kb[2]
+        b1x = kb[3]
+        b1y = kb[4]
+        if n == 0:  # no line yet: the pull-out force acts on the base itself (f_1 = -F_pull)
+            bvx = roc[b, RVX] + xcg * q * uy
+            bvy = roc[b, RVY] - xcg * q * ux
+            coef = pull1 * ti.sqrt(bvx * bvx + bvy * bvy)
+            b1x = coef * bvx
+            b1y = coef * bvy
+        # centripetal part of a_B: x_cg q^2 u; unknown part: a_R - x_cg qdot n_R
+        cx = xcg * q * q * ux
+        cy = xcg * q * q * uy
+        knx = kxx * nx + kxy * ny
+        kny = kxy * nx + kyy * ny
+        a11 = m + kxx
+        a12 = kxy
+        a22 = m + kyy
+        a13 = -xcg * knx
+        a23 = -xcg * kny
+        a33 = jr + xcg * xcg * (nx * knx + ny * kny)
+        r1 = fx - (kxx * cx + kxy * cy) - b1x
+        r2 = fy - (kxy * cx + kyy * cy) - b1y
+        r3 = mom + xcg * (nx * (kxx * cx + kxy * cy + b1x) + ny * (kxy * cx + kyy * cy + b1y))
+        # symmetric 3x3 solve by cofactors
+        c11 = a22 * a33 - a23 * a23
+        c12 = a13 * a23 - a12 * a33
+        c13 = a12 * a23 - a13 * a22
+        c22 = a11 * a33 - a13 * a13
+        c23 = a12 * a13 - a11 * a23
+        c33 = a11 * a22 - a12 * a12
+        inv_det = 1.0 / (a11 * c11 + a12 * c12 + a13 * c13)
+        ax = (c11 * r1 + c12 * r2 + c13 * r3) * inv_det
+        ay = (c12 * r1 + c22 * r2 + c23 * r3) * inv_det
+        qd = (c13 * r1 + c23 * r2 + c33 * r3) * inv_det
+        abx = ax - xcg * qd * nx + cx
+        aby = ay - xcg * qd * ny + cy
+        res = ti.Vector([ax, ay, qd, kxx * abx + kxy * aby + b1x, kxy * abx + kyy * aby + b1y,
+                         aoa, thrust, m, abx, aby, jr])
+    return res
+
+
+@ti.func
+def func_rk4_coeffs(s, h):
+    """[w, ck, ca] of RK4 stage s: the stage's weight in the sum of derivatives, and the next
+    state as y0 + ck k_s + ca sum(w k): the next stage's (ca = 0), or the step's end (ck = 0)."""
+    w = 1.0
+    if s == 1 or s == 2:
+        w = 2.0
+    ck = 0.5 * h
+    ca = 0.0
+    if s == 2:
+        ck = h
+    elif s == 3:
+        ck = 0.0
+        ca = h / 6.0
+    return ti.Vector([w, ck, ca])
+
+
+@ti.func
+def func_rocket_advance(b, s, h, acc, roc: ti.template()):
+    """RK4 bookkeeping of the rocket for stage s, given its derivative acc = [ax, ay, qdot]."""
+    ks = ti.Vector([roc[b, RVX], roc[b, RVY], acc[0], acc[1], roc[b, RQ], acc[2]])
+    co = func_rk4_coeffs(s, h)
+    for j in ti.static(range(6)):
+        if s == 0:
+            roc[b, RX0 + j] = roc[b, RX + j]
+            roc[b, RAX + j] = ks[j]
+        else:
+            roc[b, RAX + j] = roc[b, RAX + j] + co[0] * ks[j]
+        roc[b, RX + j] = roc[b, RX0 + j] + co[1] * ks[j] + co[2] * roc[b, RAX + j]
+    func_rocket_pitch(b, roc)
+
+
+@ti.func
+def func_rocket_pitch(b, roc: ti.template()):
+    """cos/sin of the rocket's pitch, once per stage state: the rocket solve and both passes
+    that start from the rocket base read them (three libm pairs per stage otherwise)."""
+    roc[b, RCS] = ti.cos(roc[b, RTH])
+    roc[b, RSN] = ti.sin(roc[b, RTH])
