@@ -3,8 +3,10 @@
     python benchmarks/ab_kernels.py DIR_A DIR_B [--reps 12] [--case 1]
 
 DIR_A and DIR_B each hold a `tmm_taichi/` package (a checkout, or `git worktree add` of another
-commit). Both kernels are compiled in this process and run paper_2019 case `--case` one flight at
-a time on one thread, alternating A, B, A, B, ...; the best CPU time of each is kept. This
+commit). Both kernels are compiled in this process and run paper_2019 case `--case` on one
+thread, one group at a time (a group is one flight for a kernel of one lane per thread, four
+flights side by side for the lane kernels), alternating A, B, A, B, ...; the best CPU time per
+flight of each is kept. This
 machine's speed drifts by up to 2x within minutes, so separate runs of `miclic bench` cannot
 resolve a 5 % change; alternating in one process can. Prints one JSON line per version (best
 CPU time s, ns per segment-stage, range m, flight time s, peak tension N) and the time ratio B/A.
@@ -15,6 +17,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import inspect
 import json
 import sys
 import time
@@ -26,14 +29,18 @@ from tmm_taichi import runtime
 
 
 def load_version(name: str, root: Path):
-    """Import root/tmm_taichi as package `name`; return its (kernel, pack)."""
+    """Import root/tmm_taichi as package `name`; return its (kernel, pack, flights per group)."""
     pkg = root / "tmm_taichi"
     spec = importlib.util.spec_from_file_location(name, pkg / "__init__.py", submodule_search_locations=[str(pkg)])
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
-    kernel = importlib.import_module(f"{name}.kernel").make_kernel(block_dim=1, pad=runtime.CPU_CHUNK)
-    return kernel, importlib.import_module(f"{name}.packing").pack
+    make_kernel = importlib.import_module(f"{name}.kernel").make_kernel
+    pack = importlib.import_module(f"{name}.packing").pack
+    if "n_lanes" in inspect.signature(make_kernel).parameters:
+        kernel = make_kernel(block_dim=1, pad=runtime.CPU_CHUNK, n_lanes=runtime.CPU_LANES)
+        return kernel, lambda scs: pack(scs, [], runtime.CPU_LANES), runtime.CPU_LANES
+    return make_kernel(block_dim=1, pad=runtime.CPU_CHUNK), lambda scs: pack(scs, []), 1
 
 
 def main() -> int:
@@ -51,18 +58,18 @@ def main() -> int:
     best = {k: float("inf") for k in versions}
     out = {}
     for _ in range(args.reps + 1):  # the first round compiles
-        for key, (kernel, pack) in versions.items():
-            packed = pack([sc], [])
+        for key, (kernel, pack, group) in versions.items():
+            packed = pack([sc] * group)
             t0 = time.process_time()
             kernel(*packed.kernel_args())
             ti.sync()
-            elapsed = time.process_time() - t0
+            elapsed = (time.process_time() - t0) / group
             if key in out:
                 best[key] = min(best[key], elapsed)
             out[key] = packed.out[0].copy()
     for key, root in (("A", args.dir_a), ("B", args.dir_b)):
         o = out[key]
-        print(json.dumps({"version": key, "dir": str(root), "best_cpu_s": round(best[key], 4),
+        print(json.dumps({"version": key, "dir": str(root), "best_cpu_s_per_flight": round(best[key], 4),
                           "ns_per_segment_stage": round(best[key] / o[L.O_SEGSTAGES] * 1e9, 2),
                           "range_m": o[L.O_RANGE], "flight_time_s": o[L.O_TFLIGHT], "peak_tension_N": o[L.O_PEAKT]}))
     print(json.dumps({"time_ratio_b_over_a": round(best["B"] / best["A"], 3)}))

@@ -5,7 +5,8 @@
 #   bash benchmarks/count_instructions.sh              # t = 0.5 to 1.0 s: deployment, ~35 segments
 #   T1=3.0 T2=3.5 bash benchmarks/count_instructions.sh  # the whole line out, 150 segments
 #
-# Runs paper_2019 case 1 to t_max = T1 and to T2 under valgrind's callgrind (a few minutes each)
+# Runs one group (4 copies on the CPU) of paper_2019 case 1 to t_max = T1 and to T2 under
+# valgrind's callgrind (a few minutes each)
 # and divides the difference in instructions of the JIT-compiled kernel (and, apart, of libm) by
 # the difference in segment-stages, so start-up and compilation cancel out. Needs valgrind.
 set -euo pipefail
@@ -20,7 +21,7 @@ from tmm_taichi import runtime
 from tmm_taichi.driver import simulate_batch
 runtime.init("cpu", cpu_threads=1, offline_cache=True)
 sc = miclic.load_scenario("paper_2019", {"thrust.case": 1, "integration.t_max": float(sys.argv[1])})
-print("segment_stages", simulate_batch([sc]).segment_stages)
+print("segment_stages", simulate_batch([sc] * runtime.lanes()).segment_stages)  # one full group
 PY
 "$py" "$tmp/run.py" ${T1:-0.5} > /dev/null  # fill Taichi's offline cache first
 for t in ${T1:-0.5} ${T2:-1.0}; do

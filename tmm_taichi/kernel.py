@@ -20,6 +20,7 @@ multiplies per access while a flat one costs an add (measured: about 20 % fewer 
 import taichi as ti
 
 from . import lanes
+from .lanes import func_set, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernel's vocabulary
 from .passes import func_pass_forward, func_pass_loads, func_pass_riccati, func_seg_energy
 from .rocket import (func_base_point, func_is_bad, func_next_breakpoint, func_rocket_advance,
@@ -44,9 +45,9 @@ def func_chain_lengths(g, ctl: ti.template()):
 def func_restart(g, q, rows, n, scr: ti.template(), roc: ti.template()):
     """Lane q back to the saved start of its step (for a secant re-integration)."""
     for i in range(n):
-        o = (g * rows + i) * N_SCR
-        scr[o + PHI][q] = scr[o + PHI0][q]
-        scr[o + OM][q] = scr[o + OM0][q]
+        r = g * rows + i
+        scr[r][PHI * lanes.LANES + q] = scr[r][PHI0 * lanes.LANES + q]
+        scr[r][OM * lanes.LANES + q] = scr[r][OM0 * lanes.LANES + q]
     b = g * lanes.LANES + q
     for j in ti.static(range(6)):
         roc[b, RX + j] = roc[b, RX0 + j]
@@ -60,11 +61,11 @@ def func_snapshot(g, q, rows, n, which, slot, info_f: ti.template(), info_i: ti.
     for j in ti.static(range(4)):
         snap[slot, which, 0, j] = p[j]
     for i in range(n):
-        o = (g * rows + i) * N_SCR
-        snap[slot, which, i + 1, 0] = scr[o + PX][q]
-        snap[slot, which, i + 1, 1] = scr[o + PY][q]
-        snap[slot, which, i + 1, 2] = scr[o + VX][q]
-        snap[slot, which, i + 1, 3] = scr[o + VY][q]
+        r = g * rows + i
+        snap[slot, which, i + 1, 0] = scr[r][PX * lanes.LANES + q]
+        snap[slot, which, i + 1, 1] = scr[r][PY * lanes.LANES + q]
+        snap[slot, which, i + 1, 2] = scr[r][VX * lanes.LANES + q]
+        snap[slot, which, i + 1, 3] = scr[r][VY * lanes.LANES + q]
 
 
 @ti.func
@@ -85,15 +86,15 @@ def func_balance(g, q, rows, n, m_rocket, j_rocket, info_f: ti.template(), info_
         e = 0.5 * m_rocket * (vx * vx + vy * vy) + 0.5 * j_rocket * roc[b, RQ] ** 2 + m_rocket * grav * roc[b, RY]
     p = func_base_point(b, info_f, info_i, roc)
     for i in range(n):
-        o = (g * rows + i) * N_SCR
-        m = seg[(g * rows + i) * N_SEG + SEG_MASS][q]
-        qx = scr[o + PX][q]
-        qy = scr[o + PY][q]
-        qvx = scr[o + VX][q]
-        qvy = scr[o + VY][q]
+        r = g * rows + i
+        m = seg[r][SEG_MASS * lanes.LANES + q]
+        qx = scr[r][PX * lanes.LANES + q]
+        qy = scr[r][PY * lanes.LANES + q]
+        qvx = scr[r][VX * lanes.LANES + q]
+        qvy = scr[r][VY * lanes.LANES + q]
         px += m * 0.5 * (p[2] + qvx)
         py += m * 0.5 * (p[3] + qvy)
-        e += func_seg_energy(m, l, grav, scr[o + OM][q], p[2], p[3], p[1], qvx, qvy, qy)
+        e += func_seg_energy(m, l, grav, scr[r][OM * lanes.LANES + q], p[2], p[3], p[1], qvx, qvy, qy)
         p = ti.Vector([qx, qy, qvx, qvy])
     return ti.Vector([px, py, e])
 
@@ -136,7 +137,7 @@ def func_lane_start(g, q, rows, info_f: ti.template(), info_i: ti.template(), se
         out[b, O_EDRIFT] = 0.0
         mtot = 0.0
         for i in range(ntot):
-            mtot += seg[(g * rows + i) * N_SEG + SEG_MASS][q]
+            mtot += seg[g * rows + i][SEG_MASS * lanes.LANES + q]
         wdenom = mtot * info_f[b, G] * ntot * info_f[b, LSEG]
     ctl[b, CT_N] = n
     ctl[b, CT_AT_GRID] = 1.0
@@ -191,7 +192,7 @@ def func_stage_rocket(g, q, rows, s, info_f: ti.template(), info_i: ti.template(
         tau = t + h
     out[b, O_SEGSTAGES] = out[b, O_SEGSTAGES] + n
     kb = ti.Vector([ctl[b, CT_KB + j] for j in ti.static(range(5))])
-    rs = func_rocket_solve(b, n, tau, int(ctl[b, CT_KP]), kb, seg[(g * rows) * N_SEG + SEG_PULL][q], info_f, info_i, thr, roc)
+    rs = func_rocket_solve(b, n, tau, int(ctl[b, CT_KP]), kb, seg[g * rows][SEG_PULL * lanes.LANES + q], info_f, info_i, thr, roc)
     ctl[b, CT_AB] = rs[8]
     ctl[b, CT_AB + 1] = rs[9]
     ctl[b, CT_HROW] = -1.0
@@ -203,9 +204,9 @@ def func_stage_rocket(g, q, rows, s, info_f: ti.template(), info_i: ti.template(
         if rs[6] > 0.0 and ti.abs(rs[5]) > out[b, O_AOA_MAX]:
             out[b, O_AOA_MAX] = ti.abs(rs[5])
         if n == ntot and n > 0 and info_i[b, ARREST_ON] != 0:
-            o = (g * rows + n - 1) * N_SCR
-            ax_ = -info_f[b, KA] * scr[o + PX][q] - info_f[b, CA] * scr[o + VX][q]
-            ay_ = -info_f[b, KA] * scr[o + PY][q] - info_f[b, CA] * scr[o + VY][q]
+            r = g * rows + n - 1
+            ax_ = -info_f[b, KA] * scr[r][PX * lanes.LANES + q] - info_f[b, CA] * scr[r][VX * lanes.LANES + q]
+            ay_ = -info_f[b, KA] * scr[r][PY * lanes.LANES + q] - info_f[b, CA] * scr[r][VY * lanes.LANES + q]
             fa = ti.sqrt(ax_ * ax_ + ay_ * ay_)
             if fa > out[b, O_ARREST_MAX]:
                 out[b, O_ARREST_MAX] = fa
@@ -228,8 +229,8 @@ def func_stage_rocket(g, q, rows, s, info_f: ti.template(), info_i: ti.template(
                 tx = bp[0]
                 ty = bp[1]
                 if n > 0:
-                    tx = scr[(g * rows + n - 1) * N_SCR + PX][q]
-                    ty = scr[(g * rows + n - 1) * N_SCR + PY][q]
+                    tx = scr[g * rows + n - 1][PX * lanes.LANES + q]
+                    ty = scr[g * rows + n - 1][PY * lanes.LANES + q]
                 hist[slot, row, H_T] = t
                 hist[slot, row, H_X] = roc[b, RX]
                 hist[slot, row, H_Y] = roc[b, RY]
@@ -250,7 +251,7 @@ def func_stage_rocket(g, q, rows, s, info_f: ti.template(), info_i: ti.template(
                 for j in range(info_i[b, NPHI]):  # NaN until the segment is out (as in reference_exudyn)
                     phi = NAN
                     if phi_idx[b, j] < n:
-                        phi = scr[(g * rows + phi_idx[b, j]) * N_SCR + PHI][q]
+                        phi = scr[g * rows + phi_idx[b, j]][PHI * lanes.LANES + q]
                     hist[slot, row, N_HIST_FIXED + j] = phi
     if kind == KIND_MICLIC:
         func_rocket_advance(b, s, h, ti.Vector([rs[0], rs[1], rs[2]]), roc)
@@ -344,12 +345,12 @@ def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), s
         ctl[b, CT_GSTART] = gap
         if deploy != 0:
             # new segment at the tail, pointing from the tail to P, moving with the tail
-            o = (g * rows + n) * N_SCR
+            r = g * rows + n
             phi = ti.atan2(-fwy, -fwx)
-            scr[o + PHI][q] = phi
-            scr[o + OM][q] = 0.0
-            scr[o + PHI0][q] = phi
-            scr[o + OM0][q] = 0.0
+            scr[r][PHI * lanes.LANES + q] = phi
+            scr[r][OM * lanes.LANES + q] = 0.0
+            scr[r][PHI0 * lanes.LANES + q] = phi
+            scr[r][OM0 * lanes.LANES + q] = 0.0
             ctl[b, CT_GSTART] = ti.sqrt((fwx + l * ti.cos(phi)) ** 2 + (fwy + l * ti.sin(phi)) ** 2) - l
             n += 1
             ctl[b, CT_N] = n
@@ -391,10 +392,10 @@ def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), s
 
 @ti.func
 def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), phi_idx: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template(), out: ti.template(), hist: ti.template(), snap: ti.template()):
-    zero = ti.Vector([0.0 for _ in ti.static(range(lanes.LANES))])
+    zero = func_vfill(0.0)
     for i in range(rows):
         for j in ti.static(range(N_SCR)):
-            scr[(g * rows + i) * N_SCR + j] = zero
+            func_set(scr, g * rows + i, j, zero)
     for q in range(lanes.LANES):
         func_lane_start(g, q, rows, info_f, info_i, seg, roc, ctl, out)
     while True:
@@ -456,12 +457,15 @@ def make_kernel(block_dim: int, pad: int, n_lanes: int):
     CPU pad = 512 makes every chunk one group and a batch of two groups already uses 2 threads;
     the other iterations do nothing. On a GPU pad = 1: one thread per group (of one lane)."""
     lanes.LANES = n_lanes
-    vec = ti.types.vector(n_lanes, ti.f64)
+    # one item per segment row: all columns of all lanes ([column, lane]), so a row's columns
+    # are constant offsets from one address (lanes.func_col)
+    scr_row = ti.types.vector(N_SCR * n_lanes, ti.f64)
+    seg_row = ti.types.vector(N_SEG * n_lanes, ti.f64)
 
     @ti.kernel
     def kernel_run(info_f: ti.types.ndarray(dtype=ti.f64, ndim=2), info_i: ti.types.ndarray(dtype=ti.i32, ndim=2),
-                   seg: ti.types.ndarray(dtype=vec, ndim=1), thr: ti.types.ndarray(dtype=ti.f64, ndim=3),
-                   phi_idx: ti.types.ndarray(dtype=ti.i32, ndim=2), scr: ti.types.ndarray(dtype=vec, ndim=1),
+                   seg: ti.types.ndarray(dtype=seg_row, ndim=1), thr: ti.types.ndarray(dtype=ti.f64, ndim=3),
+                   phi_idx: ti.types.ndarray(dtype=ti.i32, ndim=2), scr: ti.types.ndarray(dtype=scr_row, ndim=1),
                    roc: ti.types.ndarray(dtype=ti.f64, ndim=2), ctl: ti.types.ndarray(dtype=ti.f64, ndim=2),
                    out: ti.types.ndarray(dtype=ti.f64, ndim=2),
                    hist: ti.types.ndarray(dtype=ti.f64, ndim=3), snap: ti.types.ndarray(dtype=ti.f64, ndim=4)):

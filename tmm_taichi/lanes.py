@@ -24,6 +24,19 @@ def func_lanes(arr: ti.template(), g, col):
 
 
 @ti.func
+def func_col(arr: ti.template(), row, col):
+    """Column `col` of per-segment row `row` of seg or scr: the vector of the group's lanes."""
+    return ti.Vector([arr[row][col * LANES + q] for q in ti.static(range(LANES))])
+
+
+@ti.func
+def func_set(arr: ti.template(), row, col, v):
+    """Store the lane vector v as column `col` of row `row`."""
+    for q in ti.static(range(LANES)):
+        arr[row][col * LANES + q] = v[q]
+
+
+@ti.func
 def func_vfill(x):
     return ti.Vector([x for _ in ti.static(range(LANES))])
 
@@ -46,7 +59,16 @@ def func_any(m):
 
 @ti.func
 def func_max_lane(v):
-    r = 0
-    for q in ti.static(range(LANES)):
+    """The largest lane of v (int or float)."""
+    r = v[0]
+    for q in ti.static(range(1, LANES)):
         r = ti.max(r, v[q])
+    return r
+
+
+@ti.func
+def func_min_lane(v):
+    r = v[0]
+    for q in ti.static(range(1, LANES)):
+        r = ti.min(r, v[q])
     return r

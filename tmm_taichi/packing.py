@@ -47,10 +47,12 @@ class Packed:
     history_of: list[int]  # simulation index of each history slot
 
     def kernel_args(self):
-        # the per-segment arrays go in flat, one lane vector per item (views: the kernel writes
-        # into self.scr)
-        return (self.info_f, self.info_i, self.seg.reshape(-1, self.lanes), self.thr, self.phi_idx,
-                self.scr.reshape(-1, self.lanes), self.roc, self.ctl, self.out, self.hist, self.snap)
+        # the per-segment arrays go in as one item per segment row: [column, lane] flattened
+        # (views: the kernel writes into self.scr)
+        seg = self.seg.reshape(-1, L.N_SEG * self.lanes)
+        scr = self.scr.reshape(-1, L.N_SCR * self.lanes)
+        return (self.info_f, self.info_i, seg, self.thr, self.phi_idx, scr, self.roc, self.ctl, self.out,
+                self.hist, self.snap)
 
     def segment_state(self, sim: int) -> np.ndarray:
         """scr of simulation `sim`: [segment row, column] (layout.PHI ...), a view."""

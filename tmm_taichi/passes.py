@@ -28,7 +28,7 @@ import math
 import taichi as ti
 
 from . import lanes
-from .lanes import func_any, func_lanes, func_vabs, func_vfill
+from .lanes import func_any, func_col, func_lanes, func_max_lane, func_min_lane, func_set, func_vabs, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
 from .rocket import func_base_point
 
@@ -55,15 +55,15 @@ def func_tail_load(g, q, rows, n, x, y, vx, vy, info_f: ti.template(), info_i: t
         gx = 0.0
         gy = 0.0
         if n < info_i[b, NTOT]:
-            coef = -seg[(g * rows + n) * N_SEG + SEG_PULL][q] * ti.sqrt(vx * vx + vy * vy)
+            coef = -seg[g * rows + n][SEG_PULL * lanes.LANES + q] * ti.sqrt(vx * vx + vy * vy)
             gx = coef * vx
             gy = coef * vy
         elif info_i[b, ARREST_ON] != 0:
             gx = -info_f[b, KA] * x - info_f[b, CA] * vx
             gy = -info_f[b, KA] * y - info_f[b, CA] * vy
-        o = (g * rows + n - 1) * N_SCR
-        scr[o + GX][q] = scr[o + GX][q] + gx
-        scr[o + GY][q] = scr[o + GY][q] + gy
+        r = g * rows + n - 1
+        scr[r][GX * lanes.LANES + q] = scr[r][GX * lanes.LANES + q] + gx
+        scr[r][GY * lanes.LANES + q] = scr[r][GY * lanes.LANES + q] + gy
 
 
 @ti.func
@@ -78,6 +78,7 @@ def func_pass_loads(g, rows, nv, nmax, trig, keep_points, want_energy, info_f: t
     wind = func_lanes(info_f, g, WIND)
     grav = func_lanes(info_f, g, G)
     gnd = func_lanes(info_i, g, GROUND_ON)
+    ground_off = ti.select(gnd != 0, 0.0, math.inf)  # added to y: a lane without ground never touches
     px = func_vfill(0.0)
     py = func_vfill(0.0)
     vx = func_vfill(0.0)
@@ -93,19 +94,18 @@ def func_pass_loads(g, rows, nv, nmax, trig, keep_points, want_energy, info_f: t
     any_trig = func_any(trig)
     for i in range(nmax):
         act = nv > i
-        o = (g * rows + i) * N_SCR
-        os = (g * rows + i) * N_SEG
-        c = scr[o + CS]
-        sn = scr[o + SN]
+        r = g * rows + i
+        c = func_col(scr, r, CS)
+        sn = func_col(scr, r, SN)
         if any_trig:
-            phi = scr[o + PHI]
+            phi = func_col(scr, r, PHI)
             for q in ti.static(range(lanes.LANES)):
                 if trig[q] != 0 and i < nv[q]:
                     c[q] = ti.cos(phi[q])
                     sn[q] = ti.sin(phi[q])
-            scr[o + CS] = c
-            scr[o + SN] = sn
-        om = scr[o + OM]
+            func_set(scr, r, CS, c)
+            func_set(scr, r, SN, sn)
+        om = func_col(scr, r, OM)
         ox = px + l * c
         oy = py + l * sn
         ovx = vx - l * om * sn
@@ -116,17 +116,15 @@ def func_pass_loads(g, rows, nv, nmax, trig, keep_points, want_energy, info_f: t
         # tangential and normal components (along (c, s) and n = (-s, c)); |v_n| is |vn|, no sqrt
         vt = cvx * c + cvy * sn
         vn = cvy * c - cvx * sn
-        fn = seg[os + SEG_QN] * -1.0 * func_vabs(vn) * vn
-        ft = seg[os + SEG_QT] * -1.0 * func_vabs(vt) * vt
-        scr[o + FX] = ft * c - fn * sn
-        scr[o + FY] = ft * sn + fn * c - seg[os + SEG_WEIGHT]
+        fn = func_col(seg, r, SEG_QN) * -1.0 * func_vabs(vn) * vn
+        ft = func_col(seg, r, SEG_QT) * -1.0 * func_vabs(vt) * vt
+        func_set(scr, r, FX, ft * c - fn * sn)
+        func_set(scr, r, FY, ft * sn + fn * c - func_col(seg, r, SEG_WEIGHT))
         gx = func_vfill(0.0)
         gy = func_vfill(0.0)
-        below = 0
-        for q in ti.static(range(lanes.LANES)):
-            if i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
-                below = 1
-        if below:  # rare (1.2 % of segment evaluations in paper case 1): one lane at a time
+        # lowest output point of the lanes in contact range (ground off: +inf), one test per segment
+        ylow = func_min_lane(ti.select(act, oy + ground_off, 1.0))
+        if ylow < 0.0:  # rare (1.2 % of segment evaluations in paper case 1): one lane at a time
             for q in ti.static(range(lanes.LANES)):
                 b = g * lanes.LANES + q
                 if i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
@@ -134,14 +132,14 @@ def func_pass_loads(g, rows, nv, nmax, trig, keep_points, want_energy, info_f: t
                     gy[q] = nrm
                     gx[q] = -info_f[b, MU] * nrm * ti.tanh(ovx[q] / info_f[b, VF])
         if keep_points:
-            scr[o + PX] = ox
-            scr[o + PY] = oy
-            scr[o + VX] = ovx
-            scr[o + VY] = ovy
-        scr[o + GX] = gx
-        scr[o + GY] = gy
+            func_set(scr, r, PX, ox)
+            func_set(scr, r, PY, oy)
+            func_set(scr, r, VX, ovx)
+            func_set(scr, r, VY, ovy)
+        func_set(scr, r, GX, gx)
+        func_set(scr, r, GY, gy)
         if want_energy:
-            e = func_seg_energy(seg[os + SEG_MASS], l, grav, om, vx, vy, py, ovx, ovy, oy)
+            e = func_seg_energy(func_col(seg, r, SEG_MASS), l, grav, om, vx, vy, py, ovx, ovy, oy)
             energy = ti.select(act, energy + e, energy)
         tx = ti.select(act, ox, tx)
         ty = ti.select(act, oy, ty)
@@ -170,18 +168,17 @@ def func_pass_riccati(g, rows, nv, nmax, info_f: ti.template(), seg: ti.template
     for j in range(nmax):
         i = nmax - 1 - j
         act = nv > i
-        o = (g * rows + i) * N_SEG
-        p = (g * rows + i) * N_SCR
-        m = seg[o + SEG_MASS]
-        hm = seg[o + SEG_HALFM]
-        c = scr[p + CS]
-        s = scr[p + SN]
-        om = scr[p + OM]
+        r = g * rows + i
+        m = func_col(seg, r, SEG_MASS)
+        hm = func_col(seg, r, SEG_HALFM)
+        c = func_col(scr, r, CS)
+        s = func_col(scr, r, SN)
+        om = func_col(scr, r, OM)
         om2 = om * om
-        fx = scr[p + FX]
-        fy = scr[p + FY]
-        bxi = bx - scr[p + GX]
-        byi = by - scr[p + GY]
+        fx = func_col(scr, r, FX)
+        fy = func_col(scr, r, FY)
+        bxi = bx - func_col(scr, r, GX)
+        byi = by - func_col(scr, r, GY)
         # n^T K n from the squares of (c, s), which do not wait for K: the shortest path from K to
         # the next K (the sweep's critical path, with the division on it)
         qk = (kxx * (ll * s * s) + kyy * (ll * c * c)) - kxy * (ll * 2.0 * s * c)
@@ -193,12 +190,12 @@ def func_pass_riccati(g, rows, nv, nmax, info_f: ti.template(), seg: ti.template
         key = kxy * c + kyy * s
         wx = l * (hm * nx + knx)
         wy = l * (hm * ny + kny)
-        idn = 1.0 / (seg[o + SEG_IA] + qk)
+        idn = 1.0 / (func_col(seg, r, SEG_IA) + qk)
         hh = 0.5 * l * ((nx * fx + ny * fy) + 2.0 * om2 * l * (nx * kex + ny * key) - 2.0 * (nx * bxi + ny * byi)) * idn
-        scr[p + WX] = wx
-        scr[p + WY] = wy
-        scr[p + IDN] = idn
-        scr[p + HH] = hh
+        func_set(scr, r, WX, wx)
+        func_set(scr, r, WY, wy)
+        func_set(scr, r, IDN, idn)
+        func_set(scr, r, HH, hh)
         kxx, kxy, kyy = (ti.select(act, (m + kxx) - wx * wx * idn, kxx), ti.select(act, kxy - wx * wy * idn, kxy),
                          ti.select(act, (m + kyy) - wy * wy * idn, kyy))
         bx, by = (ti.select(act, wx * hh - om2 * l * (hm * c + kex) + bxi - fx, bx),
@@ -265,35 +262,35 @@ def func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f: ti.template(), 
     aiy = func_lanes(ctl, g, CT_AB + 1)
     for i in range(nmax):
         act = nv > i
-        o = (g * rows + i) * N_SCR
-        c = scr[o + CS]
-        sn = scr[o + SN]
-        om = scr[o + OM]
-        alpha = scr[o + HH] - (scr[o + WX] * aix + scr[o + WY] * aiy) * scr[o + IDN]
+        r = g * rows + i
+        c = func_col(scr, r, CS)
+        sn = func_col(scr, r, SN)
+        om = func_col(scr, r, OM)
+        alpha = func_col(scr, r, HH) - (func_col(scr, r, WX) * aix + func_col(scr, r, WY) * aiy) * func_col(scr, r, IDN)
         aix, aiy = (ti.select(act, aix - (alpha * l * sn + om * om * l * c), aix),
                     ti.select(act, aiy + (alpha * l * c - om * om * l * sn), aiy))
         if s == 0:
-            scr[o + PHI0] = scr[o + PHI]
-            scr[o + OM0] = om
-            scr[o + C0] = c
-            scr[o + S0] = sn
-            scr[o + AP] = om
-            scr[o + AO] = alpha
+            func_set(scr, r, PHI0, func_col(scr, r, PHI))
+            func_set(scr, r, OM0, om)
+            func_set(scr, r, C0, c)
+            func_set(scr, r, S0, sn)
+            func_set(scr, r, AP, om)
+            func_set(scr, r, AO, alpha)
         else:
-            scr[o + AP] = scr[o + AP] + w * om
-            scr[o + AO] = scr[o + AO] + w * alpha
-        phi0 = scr[o + PHI0]
-        phin = phi0 + ck * om + ca * scr[o + AP]
-        scr[o + PHI] = phin
-        scr[o + OM] = scr[o + OM0] + ck * alpha + ca * scr[o + AO]
+            func_set(scr, r, AP, func_col(scr, r, AP) + w * om)
+            func_set(scr, r, AO, func_col(scr, r, AO) + w * alpha)
+        phi0 = func_col(scr, r, PHI0)
+        phin = phi0 + ck * om + ca * func_col(scr, r, AP)
+        func_set(scr, r, PHI, phin)
+        func_set(scr, r, OM, func_col(scr, r, OM0) + ck * alpha + ca * func_col(scr, r, AO))
         # The angle moves little in a step from phi0, whose cos/sin are known: rotate instead of
         # calling cos/sin (libm's pair cost about a fifth of the whole flight). At the step's end the
         # rotated pair is scaled back onto the unit circle (one Newton step of 1/sqrt), so its
         # length never drifts; the angle it encodes drifts from phi by rounding only (1e-16 rad
         # per step), and every deployment resets all pairs to cos/sin of phi.
         d = phin - phi0
-        c0 = scr[o + C0]
-        s0 = scr[o + S0]
+        c0 = func_col(scr, r, C0)
+        s0 = func_col(scr, r, S0)
         # series to d^5 / d^6: within an ulp for |d| <= 0.01, the common case (multiplications by
         # reciprocals: without fast-math a division by a constant stays a division)
         d2 = d * d
@@ -306,18 +303,14 @@ def func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f: ti.template(), 
             cn = cn * f
             snn = snn * f
         ad = func_vabs(d)
-        far = 0
-        for q in ti.static(range(lanes.LANES)):
-            if i < nv[q] and ad[q] > 0.01:
-                far = 1
-        if far:  # a lane turned by more than 0.01 rad in this (sub)step: that lane apart
+        if func_max_lane(ti.select(act, ad, 0.0)) > 0.01:  # a lane turned by more than 0.01 rad in this (sub)step: that lane apart
             for q in ti.static(range(lanes.LANES)):
                 if i < nv[q] and ad[q] > 0.01:
-                    r = func_rotate_far(d[q], phin[q], c0[q], s0[q], s)
-                    cn[q] = r[0]
-                    snn[q] = r[1]
-        scr[o + CS] = cn
-        scr[o + SN] = snn
+                    rot = func_rotate_far(d[q], phin[q], c0[q], s0[q], s)
+                    cn[q] = rot[0]
+                    snn[q] = rot[1]
+        func_set(scr, r, CS, cn)
+        func_set(scr, r, SN, snn)
     for q in ti.static(range(lanes.LANES)):
         b = g * lanes.LANES + q
         ctl[b, CT_FW + 0] = aix[q]

@@ -16,10 +16,16 @@ _state: dict = {"arch": None, "kernel": None, "compile_s": None}
 ARCHS = ("cpu", "cuda")
 CPU_CHUNK = 512  # Taichi's smallest CPU work chunk, in loop iterations (see kernel.make_kernel)
 CPU_LANES = 4  # simulations per CPU thread, side by side in AVX2 registers (see lanes.py)
+LANE_CHOICES = (1, 2, 4, 8)
 
 
-def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bool = True) -> str:
+def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bool = True,
+         lanes: int | None = None) -> str:
     """Initialise Taichi for `arch` ('cpu' or 'cuda') in float64. Idempotent for the same arch.
+
+    lanes: simulations per thread (lanes.py); default 4 on the CPU, 1 on a GPU. lanes = 1 on the
+    CPU compiles the kernel exactly as for a GPU (scalarised), which is how the tests check the
+    GPU's configuration on a machine without one.
 
     Taichi keeps one runtime per process, so asking for another arch after the first call is an
     error rather than a silent re-initialisation (which would drop every compiled kernel).
@@ -28,14 +34,20 @@ def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bo
 
     if arch not in ARCHS:
         raise ValueError(f"arch = {arch!r} is invalid: must be one of {', '.join(ARCHS)}")
+    if lanes is not None and lanes not in LANE_CHOICES:
+        raise ValueError(f"lanes = {lanes!r} is invalid: must be one of {', '.join(map(str, LANE_CHOICES))}")
     if _state["arch"] == arch:
+        if lanes is not None and lanes != _state["lanes"]:
+            raise RuntimeError(f"Taichi is already initialised with lanes = {_state['lanes']}; cannot switch to {lanes}")
         return arch
+    if lanes is None:
+        lanes = CPU_LANES if arch == "cpu" else 1
     if _state["arch"] is not None:
         raise RuntimeError(f"Taichi is already initialised for {_state['arch']!r} in this process; cannot switch to {arch!r}")
     kwargs = dict(arch=ti.cpu if arch == "cpu" else ti.cuda, default_fp=ti.f64, default_ip=ti.i32,
                   fast_math=False,  # keeps NaN checks and IEEE results (bit-identical batches)
-                  # on the CPU: the lanes' vectors compile to LLVM vector code (lanes.py)
-                  real_matrix_scalarize=arch != "cpu",
+                  # several lanes: their vectors compile to LLVM vector code (lanes.py)
+                  real_matrix_scalarize=lanes == 1,
                   offline_cache=offline_cache)  # log level from TI_LOG_LEVEL (set to warn in __init__)
     if cpu_threads:
         kwargs["cpu_max_num_threads"] = cpu_threads
@@ -46,6 +58,7 @@ def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bo
         ti.reset()
         raise UnavailableError(f"arch = {arch!r} is unavailable: Taichi found no CUDA GPU or driver here; use arch = 'cpu'")
     _state["arch"] = arch
+    _state["lanes"] = lanes
     _state["threads"] = cpu_threads or os.cpu_count() or 1
     return arch
 
@@ -60,8 +73,8 @@ def cpu_threads() -> int:
 
 
 def lanes() -> int:
-    """Simulations per thread for the initialised arch (4 on the CPU, 1 on a GPU)."""
-    return CPU_LANES if _state["arch"] == "cpu" else 1
+    """Simulations per thread of the initialised runtime (see init)."""
+    return _state.get("lanes") or 1
 
 
 def get_kernel():
