@@ -65,3 +65,15 @@ def test_help_lists_every_command():
     assert r.returncode == 0
     for cmd in ("run", "sweep", "crosscheck", "reproduce", "bench"):
         assert cmd in r.stdout
+
+
+def test_bench_prints_one_json_line_per_batch():
+    r = miclic("bench", "--batch", "5", "--threads", "1")
+    assert r.returncode == 0, r.stderr
+    (line,) = r.stdout.strip().splitlines()
+    rec = json.loads(line)
+    assert {"batch", "sims_per_s", "ns_per_segment_stage", "compile_s", "arch"} <= rec.keys()
+    assert rec["batch"] == 5 and rec["cores"] == 1 and rec["lanes"] == 4 and rec["sims_per_s"] > 0
+    assert rec["segment_stages_per_sim"] > 1.5e6  # a whole paper flight was simulated
+    bad = miclic("bench", "--threads", "0")
+    assert bad.returncode == 2 and "--threads = 0 is invalid" in bad.stderr and "Traceback" not in bad.stderr

@@ -27,9 +27,9 @@ def measure_compile(arch: str) -> float:
     return first - (runtime.timer() - t0)
 
 
-def bench(batches=(1, 64, 512), arch: str = "cpu", case: int = 1, repeat: int = 1):
-    """Yield one record per batch size (best of `repeat` launches)."""
-    runtime.init(arch, offline_cache=False)
+def bench(batches=(1, 64, 512), arch: str = "cpu", case: int = 1, repeat: int = 1, threads: int | None = None):
+    """Yield one record per batch size (best of `repeat` launches); threads: CPU threads (all cores)."""
+    runtime.init(arch, offline_cache=False, cpu_threads=threads)
     compile_s = measure_compile(arch)
     sc = miclic.load_scenario("paper_2019", {"thrust.case": case})
     cores = runtime.cpu_threads() if arch == "cpu" else 1
@@ -48,11 +48,12 @@ def bench(batches=(1, 64, 512), arch: str = "cpu", case: int = 1, repeat: int = 
             "wall_s": round(best.wall_s, 4),
             "segment_stages_per_sim": int(best.segment_stages / nb),
             "cores": cores,
+            "lanes": runtime.lanes(),  # simulations per thread
             "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
         }
 
 
-def main(batches=(1, 64, 512), arch="cpu", case=1, repeat=1) -> int:
-    for record in bench(batches, arch, case, repeat):
+def main(batches=(1, 64, 512), arch="cpu", case=1, repeat=1, threads=None) -> int:
+    for record in bench(batches, arch, case, repeat, threads):
         print(json.dumps(record), flush=True)
     return 0

@@ -11,11 +11,13 @@ step, the segment is added there, and the rest of the grid step is integrated. E
 this on its own clock: while one re-integrates, its neighbours go on with their steps.
 
 Every simulation's parameters are one row of the packed arrays described in `layout.py`; the
-per-segment arrays `scr` and `seg` hold, per group, segment and column, the vector of its lanes.
-They are flat (index (g * rows + i) * N_SCR + column): Taichi reloads an ndarray's data pointer
-and shape after every store through it, so a multi-dimensional index costs several loads and
-multiplies per access while a flat one costs an add (measured: about 20 % fewer instructions).
+per-segment arrays `scr` and `seg` are one item per segment row of a group (row g * rows + i),
+holding every column of every lane (lanes.func_col). One index per row and constant offsets for
+the columns: Taichi reloads an ndarray's data pointer after every store through it and computes
+each index in 32 bits, so an index per column cost four instructions per access (docs/TMM.md).
 """
+
+import math
 
 import taichi as ti
 
@@ -26,7 +28,7 @@ from .passes import func_pass_forward, func_pass_loads, func_pass_riccati, func_
 from .rocket import (func_base_point, func_is_bad, func_next_breakpoint, func_rocket_advance,
                      func_rocket_pitch, func_rocket_solve, func_thrust_piece)
 
-PI = 3.141592653589793
+PI = math.pi
 NAN = float("nan")
 LIMIT_POS = 1e7  # |position| m, |velocity| m/s, |rate| rad/s beyond which a run is 'diverged'
 

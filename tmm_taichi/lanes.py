@@ -5,11 +5,12 @@ a 4-vector of float64 (one AVX2 register), so each instruction of the three pass
 serves four simulations. On a GPU LANES = 1 (a thread per simulation, Taichi's usual mapping).
 
 Taichi 1.7 compiles these vectors to LLVM vector code only with `real_matrix_scalarize=False`
-(runtime.init sets it on the CPU), and then has no unary operations on vectors (negation, abs,
-sqrt, casts: "Not supported" or an LLVM assertion at compile time) and no working reductions
+(runtime.init sets it when lanes > 1), and then has no unary operations on vectors (negation,
+abs, sqrt: "Not supported" or an LLVM assertion at compile time) and no working reductions
 (`v.sum()`, `v.max()` of an int vector returned 0). Hence `x * -1.0` for -x, func_vabs, and the
-static loops over lanes below. Vector loads and stores assume 32-byte alignment: packing.py
-allocates the per-segment arrays aligned.
+static loops over lanes below. Never test `mask[q] != 0` on an element of a comparison result
+(`mask = nv > i`): it made element writes of lane 0 vanish; compare the operands (`i < nv[q]`).
+docs/TMM.md lists what was found.
 """
 
 import taichi as ti

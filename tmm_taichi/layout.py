@@ -19,8 +19,8 @@ N_INFO_F = 29
 N_INFO_I = 9
 KIND_MICLIC, KIND_PINNED, KIND_PAD = 0, 1, 2  # KIND_PAD: an empty lane filling the last group
 
-# seg[g, i, :, lane] -- per-segment constants of simulation b = g * LANES + lane (flat in the kernel:
-# seg[(g * rows + i) * N_SEG + column] is the vector of the group's lanes),
+# seg[g, i, :, lane] -- per-segment constants of simulation b = g * LANES + lane (in the kernel one
+# item per row g * rows + i, [column, lane] flattened: lanes.func_col),
 # the products the sweeps use folded at packing time (same association as the kernel formulas)
 (SEG_MASS,      # m, kg
  SEG_HALFM,     # m / 2, kg
@@ -36,7 +36,7 @@ N_SEG = 7
 TP_T, TP_F, TP_I = range(3)
 N_TP = 3
 
-# scr[g, i, :, lane] -- per-segment working state (flat in the kernel, like seg)
+# scr[g, i, :, lane] -- per-segment working state (one item per row in the kernel, like seg)
 (PHI0, OM0,     # state at the start of the (sub)step: angle rad, rate rad/s
  PHI, OM,       # state of the current RK4 stage
  AP, AO,        # RK4 accumulators: sum of w_s * dphi/dt, w_s * domega/dt

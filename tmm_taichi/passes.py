@@ -17,7 +17,8 @@ Point loads at an output point (ground, pull-out, arrest) enter the backward swe
 b (the next body "pulls" with -G), which is the same as adding the load and its moment about
 the centroid to that segment.
 
-Each column of one segment of the group is one vector: scr[(g * rows + i) * N_SCR + column].
+Row r = g * rows + i of scr and seg is segment i of every lane of group g; func_col(scr, r, CS)
+is the lane vector of its cosines.
 Never write `array[i] += v` on the arrays: Taichi compiles an augmented assignment to a global
 array as an atomic add (a `lock cmpxchg` loop for float64 on x86); `a[i] = a[i] + v` is a plain
 load and store (one thread owns each group's rows).

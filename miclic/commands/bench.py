@@ -6,6 +6,7 @@ def add_arguments(p):
     p.add_argument("--arch", default="cpu", choices=["cpu", "cuda"], help="Taichi backend (default cpu)")
     p.add_argument("--case", type=int, default=1, choices=[1, 2, 3, 4], help="paper thrust case (default 1)")
     p.add_argument("--repeat", type=int, default=1, help="launches per batch size; the best is reported")
+    p.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
 
 
 def main(args) -> int:
@@ -15,4 +16,8 @@ def main(args) -> int:
         from miclic.errors import ScenarioError
 
         raise ScenarioError(f"--batch = {args.batch} is invalid: batch sizes must be >= 1")
-    return bench_main(args.batch, args.arch, args.case, args.repeat)
+    if args.threads is not None and args.threads < 1:
+        from miclic.errors import ScenarioError
+
+        raise ScenarioError(f"--threads = {args.threads} is invalid: must be >= 1")
+    return bench_main(args.batch, args.arch, args.case, args.repeat, args.threads)
