@@ -8,9 +8,11 @@ import pickle
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
 
 from conftest import chain, paper
 
@@ -30,7 +32,7 @@ def test_one_lane_per_thread_matches_four(tmm, tmp_path):
     four = tmm.simulate_batch(_batch(), history=True)
     script = textwrap.dedent(f"""
         import pickle, sys
-        sys.path.insert(0, {str(__import__("pathlib").Path(__file__).parent)!r})
+        sys.path.insert(0, {str(Path(__file__).parent)!r})
         import tmm_taichi
         from test_tmm_lanes import _batch
         tmm_taichi.init("cpu", lanes=1)
@@ -50,8 +52,6 @@ def test_one_lane_per_thread_matches_four(tmm, tmp_path):
 
 
 def test_lanes_must_be_a_supported_width():
-    import pytest
-
     from tmm_taichi import runtime
 
     with pytest.raises(ValueError, match="lanes = 3 is invalid"):

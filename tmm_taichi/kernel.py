@@ -22,7 +22,7 @@ import math
 import taichi as ti
 
 from . import lanes
-from .lanes import func_set, func_vfill
+from .lanes import func_any, func_max_lane, func_set, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernel's vocabulary
 from .passes import func_pass_forward, func_pass_loads, func_pass_riccati, func_seg_energy
 from .rocket import (func_base_point, func_is_bad, func_next_breakpoint, func_rocket_advance,
@@ -394,6 +394,8 @@ def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), s
 
 @ti.func
 def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), thr: ti.template(), phi_idx: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template(), out: ti.template(), hist: ti.template(), snap: ti.template()):
+    """Group g from launch to the end of its last lane: rounds of one (sub)step attempt per
+    running lane, four RK4 stages each (the passes for the group, the rocket lane by lane)."""
     zero = func_vfill(0.0)
     for i in range(rows):
         for j in ti.static(range(N_SCR)):
@@ -411,18 +413,14 @@ def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), s
             break
         for s in range(4):
             nv = func_chain_lengths(g, ctl)
-            nmax = 0
-            for q in ti.static(range(lanes.LANES)):
-                nmax = ti.max(nmax, nv[q])
+            nmax = func_max_lane(nv)
             # the stage loads of a lane after a restart or a deployment (only ever at s = 0)
             trig = ti.Vector([0 for _ in ti.static(range(lanes.LANES))])
-            any_trig = 0
             for q in ti.static(range(lanes.LANES)):
                 b = g * lanes.LANES + q
                 if ctl[b, CT_FIN] == 0.0 and ctl[b, CT_VALID] == 0.0:
                     trig[q] = 1
-                    any_trig = 1
-            if any_trig:
+            if func_any(trig):
                 func_pass_loads(g, rows, nv, nmax, trig, True, False, info_f, info_i, seg, scr, roc, ctl)
                 for q in range(lanes.LANES):
                     b = g * lanes.LANES + q

@@ -16,8 +16,10 @@ from . import layout as L
 
 
 def aligned_zeros(shape: tuple[int, ...], align: int = 64) -> np.ndarray:
-    """float64 zeros whose data starts on an `align`-byte boundary: the kernel's vector loads and
-    stores of the per-segment arrays assume 32 (a misaligned one crashes)."""
+    """float64 zeros whose data starts on an `align`-byte boundary, for the per-segment arrays:
+    a segment row then starts a cache line. (The row layout's loads tolerate any alignment,
+    checked with 8-byte-aligned arrays; the earlier layout of one lane vector per item crashed
+    on them: Taichi emitted aligned vector loads.)"""
     n = int(np.prod(shape))
     raw = np.zeros(n * 8 + align, dtype=np.uint8)
     skip = (-raw.ctypes.data) % align

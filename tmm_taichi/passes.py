@@ -11,7 +11,8 @@ while i < nv[q] (its deployed segments; 0 once it has finished); the passes run 
 chain of the group, and what a lane computes past its own tail never reaches its results: the
 recurrences carry on through ti.select, and every column a row's next use reads is written again
 first (a new segment gets PHI, OM, PHI0, OM0 at deployment, then a loads pass with trig). So a
-simulation's numbers do not depend on its neighbours, bit for bit (tests/test_tmm_batch.py).
+simulation's numbers do not depend on its neighbours or on the lane count, bit for bit
+(tests/test_tmm_batch.py, tests/test_tmm_lanes.py).
 
 Point loads at an output point (ground, pull-out, arrest) enter the backward sweep as a shift of
 b (the next body "pulls" with -G), which is the same as adding the load and its moment about
@@ -19,6 +20,7 @@ the centroid to that segment.
 
 Row r = g * rows + i of scr and seg is segment i of every lane of group g; func_col(scr, r, CS)
 is the lane vector of its cosines.
+
 Never write `array[i] += v` on the arrays: Taichi compiles an augmented assignment to a global
 array as an atomic add (a `lock cmpxchg` loop for float64 on x86); `a[i] = a[i] + v` is a plain
 load and store (one thread owns each group's rows).
