@@ -45,11 +45,14 @@ def func_chain_lengths(g, ctl: ti.template()):
 
 @ti.func
 def func_restart(g, q, rows, n, scr: ti.template(), roc: ti.template()):
-    """Lane q back to the saved start of its step (for a secant re-integration)."""
+    """Lane q back to the saved start of its step (for a secant re-integration): angles, rates
+    and their cos/sin as the step started."""
     for i in range(n):
         r = g * rows + i
         scr[r][PHI * lanes.LANES + q] = scr[r][PHI0 * lanes.LANES + q]
         scr[r][OM * lanes.LANES + q] = scr[r][OM0 * lanes.LANES + q]
+        scr[r][CS * lanes.LANES + q] = scr[r][C0 * lanes.LANES + q]
+        scr[r][SN * lanes.LANES + q] = scr[r][S0 * lanes.LANES + q]
     b = g * lanes.LANES + q
     for j in ti.static(range(6)):
         roc[b, RX + j] = roc[b, RX0 + j]
@@ -102,7 +105,7 @@ def func_balance(g, q, rows, n, m_rocket, j_rocket, info_f: ti.template(), info_
 
 
 @ti.func
-def func_lane_start(g, q, rows, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), roc: ti.template(), ctl: ti.template(), out: ti.template()):
+def func_lane_start(g, q, rows, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template(), out: ti.template()):
     """Initial state of lane q: the rocket on the launcher (or the chain along +x at rest)."""
     b = g * lanes.LANES + q
     kind = info_i[b, KIND]
@@ -114,6 +117,8 @@ def func_lane_start(g, q, rows, info_f: ti.template(), info_i: ti.template(), se
     n = 0
     if kind == KIND_PINNED:
         n = ntot  # every rod along +x at rest (PHI = OM = 0)
+        for i in range(n):
+            scr[g * rows + i][CS * lanes.LANES + q] = 1.0
     elif kind == KIND_MICLIC:
         th = info_f[b, ELEV]
         xcg = info_f[b, XCG]
@@ -353,6 +358,8 @@ def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), s
             scr[r][OM * lanes.LANES + q] = 0.0
             scr[r][PHI0 * lanes.LANES + q] = phi
             scr[r][OM0 * lanes.LANES + q] = 0.0
+            scr[r][CS * lanes.LANES + q] = ti.cos(phi)
+            scr[r][SN * lanes.LANES + q] = ti.sin(phi)
             ctl[b, CT_GSTART] = ti.sqrt((fwx + l * ti.cos(phi)) ** 2 + (fwy + l * ti.sin(phi)) ** 2) - l
             n += 1
             ctl[b, CT_N] = n
@@ -401,7 +408,7 @@ def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), s
         for j in ti.static(range(N_SCR)):
             func_set(scr, g * rows + i, j, zero)
     for q in range(lanes.LANES):
-        func_lane_start(g, q, rows, info_f, info_i, seg, roc, ctl, out)
+        func_lane_start(g, q, rows, info_f, info_i, seg, scr, roc, ctl, out)
     while True:
         running = 0
         for q in range(lanes.LANES):
@@ -414,14 +421,15 @@ def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), s
         for s in range(4):
             nv = func_chain_lengths(g, ctl)
             nmax = func_max_lane(nv)
-            # the stage loads of a lane after a restart or a deployment (only ever at s = 0)
-            trig = ti.Vector([0 for _ in ti.static(range(lanes.LANES))])
+            # the stage loads of a lane after its start, a restart or a deployment (only ever at
+            # s = 0; the other lanes' loads are recomputed from the same state, unchanged)
+            stale = ti.Vector([0 for _ in ti.static(range(lanes.LANES))])
             for q in ti.static(range(lanes.LANES)):
                 b = g * lanes.LANES + q
                 if ctl[b, CT_FIN] == 0.0 and ctl[b, CT_VALID] == 0.0:
-                    trig[q] = 1
-            if func_any(trig):
-                func_pass_loads(g, rows, nv, nmax, trig, True, False, info_f, info_i, seg, scr, roc, ctl)
+                    stale[q] = 1
+            if func_any(stale):
+                func_pass_loads(g, rows, nv, nmax, True, False, info_f, info_i, seg, scr, roc, ctl)
                 for q in range(lanes.LANES):
                     b = g * lanes.LANES + q
                     if ctl[b, CT_FIN] == 0.0 and ctl[b, CT_VALID] == 0.0:

@@ -10,7 +10,7 @@ Every value here is a vector over the group's lanes (lanes.py). Lane q takes par
 while i < nv[q] (its deployed segments; 0 once it has finished); the passes run to the longest
 chain of the group, and what a lane computes past its own tail never reaches its results: the
 recurrences carry on through ti.select, and every column a row's next use reads is written again
-first (a new segment gets PHI, OM, PHI0, OM0 at deployment, then a loads pass with trig). So a
+first (a new segment gets PHI, OM, PHI0, OM0, CS, SN at deployment, then a loads pass). So a
 simulation's numbers do not depend on its neighbours or on the lane count, bit for bit
 (tests/test_tmm_batch.py, tests/test_tmm_lanes.py).
 
@@ -31,7 +31,7 @@ import math
 import taichi as ti
 
 from . import lanes
-from .lanes import func_any, func_col, func_lanes, func_max_lane, func_min_lane, func_set, func_vabs, func_vfill
+from .lanes import func_col, func_lanes, func_max_lane, func_min_lane, func_set, func_vabs, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
 from .rocket import func_base_point
 
@@ -70,13 +70,12 @@ def func_tail_load(g, q, rows, n, x, y, vx, vy, info_f: ti.template(), info_i: t
 
 
 @ti.func
-def func_pass_loads(g, rows, nv, nmax, trig, keep_points, want_energy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template()):
-    """Geometry and loads of every deployed segment for the current stage state, from the rocket
-    base down the line: the output points (stored if keep_points: step-start states, read by the
-    diagnostics), the centroid load (gravity + aero) and the point load at the output (ground;
-    then the tail's pull-out or arrest). trig[q]: lane q takes cos/sin of PHI (after a restart
-    or a deployment), else the CS/SN the forward sweep stored. Writes each lane's tail x, y m and
-    (if want_energy) line energy J to ctl[b, CT_FW + 2 ...]."""
+def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template()):
+    """Geometry and loads of every deployed segment for the current stage state (angles as the
+    CS/SN columns hold them), from the rocket base down the line: the output points (stored if
+    keep_points: step-start states, read by the diagnostics), the centroid load (gravity + aero)
+    and the point load at the output (ground; then the tail's pull-out or arrest). Writes each
+    lane's tail x, y m and (if want_energy) line energy J to ctl[b, CT_FW + 2 ...]."""
     l = func_lanes(info_f, g, LSEG)
     wind = func_lanes(info_f, g, WIND)
     grav = func_lanes(info_f, g, G)
@@ -94,20 +93,11 @@ def func_pass_loads(g, rows, nv, nmax, trig, keep_points, want_energy, info_f: t
         vy[q] = p[3]
     tx, ty, tvx, tvy = px, py, vx, vy  # the tail point (output of each lane's last segment)
     energy = func_vfill(0.0)
-    any_trig = func_any(trig)
     for i in range(nmax):
         act = nv > i
         r = g * rows + i
         c = func_col(scr, r, CS)
         sn = func_col(scr, r, SN)
-        if any_trig:
-            phi = func_col(scr, r, PHI)
-            for q in ti.static(range(lanes.LANES)):
-                if trig[q] != 0 and i < nv[q]:
-                    c[q] = ti.cos(phi[q])
-                    sn[q] = ti.sin(phi[q])
-            func_set(scr, r, CS, c)
-            func_set(scr, r, SN, sn)
         om = func_col(scr, r, OM)
         ox = px + l * c
         oy = py + l * sn
@@ -290,7 +280,8 @@ def func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f: ti.template(), 
         # calling cos/sin (libm's pair cost about a fifth of the whole flight). At the step's end the
         # rotated pair is scaled back onto the unit circle (one Newton step of 1/sqrt), so its
         # length never drifts; the angle it encodes drifts from phi by rounding only (1e-16 rad
-        # per step), and every deployment resets all pairs to cos/sin of phi.
+        # per step). libm gives a pair only to a new segment (at its deployment); a restart
+        # takes back the step-start pair C0, S0.
         d = phin - phi0
         c0 = func_col(scr, r, C0)
         s0 = func_col(scr, r, S0)
@@ -318,5 +309,4 @@ def func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f: ti.template(), 
         b = g * lanes.LANES + q
         ctl[b, CT_FW + 0] = aix[q]
         ctl[b, CT_FW + 1] = aiy[q]
-    no_trig = ti.Vector([0 for _ in ti.static(range(lanes.LANES))])
-    func_pass_loads(g, rows, nv, nmax, no_trig, s == 3, want_energy, info_f, info_i, seg, scr, roc, ctl)
+    func_pass_loads(g, rows, nv, nmax, s == 3, want_energy, info_f, info_i, seg, scr, roc, ctl)
