@@ -22,7 +22,7 @@ import math
 import taichi as ti
 
 from . import lanes
-from .lanes import func_any, func_max_lane, func_set, func_vfill
+from .lanes import func_max_lane, func_set, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernel's vocabulary
 from .passes import func_pass_forward, func_pass_loads, func_pass_riccati, func_seg_energy
 from .rocket import (func_base_point, func_is_bad, func_next_breakpoint, func_rocket_advance,
@@ -407,8 +407,11 @@ def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), s
     for i in range(rows):
         for j in ti.static(range(N_SCR)):
             func_set(scr, g * rows + i, j, zero)
+    any_pinned = False  # then the forward sweep's loads pass also sums the line's energy
     for q in range(lanes.LANES):
         func_lane_start(g, q, rows, info_f, info_i, seg, scr, roc, ctl, out)
+        if info_i[g * lanes.LANES + q, KIND] == KIND_PINNED:
+            any_pinned = True
     while True:
         running = 0
         for q in range(lanes.LANES):
@@ -428,7 +431,7 @@ def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), s
                 b = g * lanes.LANES + q
                 if ctl[b, CT_FIN] == 0.0 and ctl[b, CT_VALID] == 0.0:
                     stale[q] = 1
-            if func_any(stale):
+            if func_max_lane(stale) != 0:
                 func_pass_loads(g, rows, nv, nmax, True, False, info_f, info_i, seg, scr, roc, ctl)
                 for q in range(lanes.LANES):
                     b = g * lanes.LANES + q
@@ -440,12 +443,7 @@ def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), s
             for q in range(lanes.LANES):
                 if ctl[g * lanes.LANES + q, CT_FIN] == 0.0:
                     func_stage_rocket(g, q, rows, s, info_f, info_i, seg, thr, phi_idx, scr, roc, ctl, out, hist, snap)
-            want_energy = False
-            if s == 3:
-                for q in ti.static(range(lanes.LANES)):
-                    if info_i[g * lanes.LANES + q, KIND] == KIND_PINNED:
-                        want_energy = True
-            func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f, info_i, seg, scr, roc, ctl)
+            func_pass_forward(g, rows, nv, nmax, s, any_pinned and s == 3, info_f, info_i, seg, scr, roc, ctl)
             for q in range(lanes.LANES):
                 b = g * lanes.LANES + q
                 if ctl[b, CT_FIN] == 0.0:

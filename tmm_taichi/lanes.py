@@ -49,16 +49,6 @@ def func_vabs(x):
 
 
 @ti.func
-def func_any(m):
-    """1 if any lane of the int vector m is non-zero."""
-    r = 0
-    for q in ti.static(range(LANES)):
-        if m[q] != 0:
-            r = 1
-    return r
-
-
-@ti.func
 def func_max_lane(v):
     """The largest lane of v (int or float)."""
     r = v[0]

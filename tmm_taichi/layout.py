@@ -15,7 +15,7 @@ N_INFO_F = 29
 
 # info_i[b, :] -- int32 parameters
 (NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI,
- NROWS) = range(9)  # NROWS: rows per simulation in the flat per-segment arrays (N_max + 1)
+ NROWS) = range(9)  # NROWS: segment rows per group in seg and scr (N_max + 1)
 N_INFO_I = 9
 KIND_MICLIC, KIND_PINNED, KIND_PAD = 0, 1, 2  # KIND_PAD: an empty lane filling the last group
 

@@ -105,7 +105,6 @@ def pack(scenarios: list[Scenario], history_of: list[int], n_lanes: int) -> Pack
     info_i[:, L.KIND] = L.KIND_PAD
     info_i[:, L.NROWS] = rows
     info_i[:, L.HSLOT] = -1
-    info_f[:, L.DT] = 1.0
     for b, sc in enumerate(scenarios):
         env, r, a, ln, gr = sc.environment, sc.rocket, sc.rocket_aero, sc.line, sc.ground
         pinned = sc.kind == "pinned_chain"

@@ -33,6 +33,7 @@ import taichi as ti
 from . import lanes
 from .lanes import func_col, func_lanes, func_max_lane, func_min_lane, func_set, func_vabs, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
+from .rk4 import func_rk4_coeffs
 from .rocket import func_base_point
 
 INV = {k: 1.0 / k for k in (6, 12, 20, 30, 42, 56, 72, 90, 110, 132)}  # reciprocals folded at compile time
@@ -91,7 +92,6 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.temp
         py[q] = p[1]
         vx[q] = p[2]
         vy[q] = p[3]
-    tx, ty, tvx, tvy = px, py, vx, vy  # the tail point (output of each lane's last segment)
     energy = func_vfill(0.0)
     for i in range(nmax):
         act = nv > i
@@ -134,16 +134,14 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.temp
         if want_energy:
             e = func_seg_energy(func_col(seg, r, SEG_MASS), l, grav, om, vx, vy, py, ovx, ovy, oy)
             energy = ti.select(act, energy + e, energy)
-        tx = ti.select(act, ox, tx)
-        ty = ti.select(act, oy, ty)
-        tvx = ti.select(act, ovx, tvx)
-        tvy = ti.select(act, ovy, tvy)
-        px, py, vx, vy = ox, oy, ovx, ovy
-    for q in ti.static(range(lanes.LANES)):
-        func_tail_load(g, q, rows, nv[q], tx[q], ty[q], tvx[q], tvy[q], info_f, info_i, seg, scr)
+        # the next segment's input point; a lane past its tail keeps its tail point
+        px, py = ti.select(act, ox, px), ti.select(act, oy, py)
+        vx, vy = ti.select(act, ovx, vx), ti.select(act, ovy, vy)
+    for q in ti.static(range(lanes.LANES)):  # p is now each lane's tail point
+        func_tail_load(g, q, rows, nv[q], px[q], py[q], vx[q], vy[q], info_f, info_i, seg, scr)
         b = g * lanes.LANES + q
-        ctl[b, CT_FW + 2] = tx[q]
-        ctl[b, CT_FW + 3] = ty[q]
+        ctl[b, CT_FW + 2] = px[q]
+        ctl[b, CT_FW + 3] = py[q]
         ctl[b, CT_FW + 4] = energy[q]
 
 
@@ -203,33 +201,15 @@ def func_pass_riccati(g, rows, nv, nmax, info_f: ti.template(), seg: ti.template
 
 
 @ti.func
-def func_sincos_small(d):
-    """(sin d, cos d) by Taylor series, exact to rounding for |d| <= 0.2 (the caller checks)."""
-    d2 = d * d
-    sn = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20] * (1.0 - d2 * INV[42] * (1.0 - d2 * INV[72] * (1.0 - d2 * INV[110])))))
-    cs = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30] * (1.0 - d2 * INV[56] * (1.0 - d2 * INV[90] * (1.0 - d2 * INV[132])))))
-    return ti.Vector([sn, cs])
+def func_sin_long(d, d2):
+    """sin d by Taylor series to d^11 (d2 = d^2), exact to rounding for |d| <= 0.2; lane vectors too."""
+    return d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20] * (1.0 - d2 * INV[42] * (1.0 - d2 * INV[72] * (1.0 - d2 * INV[110])))))
 
 
 @ti.func
-def func_rotate_far(d, phin, c0, s0, s):
-    """[cos, sin] of phin = phi0 + d for one lane whose |d| is over 0.01: by rotation of
-    (c0, s0) with the longer series while |d| <= 0.2 (rescaled at the step's end, s = 3), else
-    by libm."""
-    cn = 0.0
-    sn = 0.0
-    if ti.abs(d) <= 0.2:
-        r = func_sincos_small(d)
-        cn = c0 * r[1] - s0 * r[0]
-        sn = s0 * r[1] + c0 * r[0]
-        if s == 3:
-            f = 1.5 - 0.5 * (cn * cn + sn * sn)
-            cn *= f
-            sn *= f
-    else:
-        cn = ti.cos(phin)
-        sn = ti.sin(phin)
-    return ti.Vector([cn, sn])
+def func_cos_long(d2):
+    """cos d by Taylor series to d^12 (d2 = d^2), exact to rounding for |d| <= 0.2."""
+    return 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30] * (1.0 - d2 * INV[56] * (1.0 - d2 * INV[90] * (1.0 - d2 * INV[132])))))
 
 
 @ti.func
@@ -240,17 +220,10 @@ def func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f: ti.template(), 
     (a_B when it has no segment out) to ctl[b, CT_FW], [b, CT_FW + 1], m/s^2."""
     l = func_lanes(info_f, g, LSEG)
     h = func_lanes(ctl, g, CT_H)
-    # RK4 (func_rk4_coeffs, lane by lane): weight w, next state y0 + ck k_s + ca sum(w k)
-    w = 1.0
-    if s == 1 or s == 2:
-        w = 2.0
-    ck = h * 0.5
-    ca = func_vfill(0.0)
-    if s == 2:
-        ck = h
-    elif s == 3:
-        ck = func_vfill(0.0)
-        ca = h / 6.0
+    co = func_rk4_coeffs(s)
+    w = co[0]
+    ck = co[1] * h
+    ca = co[2] * (h / 6.0)
     aix = func_lanes(ctl, g, CT_AB)
     aiy = func_lanes(ctl, g, CT_AB + 1)
     for i in range(nmax):
@@ -290,19 +263,22 @@ def func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f: ti.template(), 
         d2 = d * d
         sd = d * (1.0 - d2 * INV[6] * (1.0 - d2 * INV[20]))
         cd = 1.0 - d2 * 0.5 * (1.0 - d2 * INV[12] * (1.0 - d2 * INV[30]))
+        ad = func_vabs(d)
+        turn = func_max_lane(ti.select(act, ad, 0.0))  # the largest turn of a deployed segment, rad
+        if turn > 0.01:  # rare: the longer series for the lanes past 0.01 rad (4 % slower if always)
+            sd = ti.select(ad > 0.01, func_sin_long(d, d2), sd)
+            cd = ti.select(ad > 0.01, func_cos_long(d2), cd)
         cn = c0 * cd - s0 * sd
         snn = s0 * cd + c0 * sd
         if s == 3:
             f = 1.5 - 0.5 * (cn * cn + snn * snn)
             cn = cn * f
             snn = snn * f
-        ad = func_vabs(d)
-        if func_max_lane(ti.select(act, ad, 0.0)) > 0.01:  # a lane turned by more than 0.01 rad in this (sub)step: that lane apart
+        if turn > 0.2:  # rarer still: past the series' range, libm (not rescaled), lane by lane
             for q in ti.static(range(lanes.LANES)):
-                if i < nv[q] and ad[q] > 0.01:
-                    rot = func_rotate_far(d[q], phin[q], c0[q], s0[q], s)
-                    cn[q] = rot[0]
-                    snn[q] = rot[1]
+                if i < nv[q] and ad[q] > 0.2:
+                    cn[q] = ti.cos(phin[q])
+                    snn[q] = ti.sin(phin[q])
         func_set(scr, r, CS, cn)
         func_set(scr, r, SN, snn)
     for q in ti.static(range(lanes.LANES)):

@@ -6,6 +6,7 @@ import math
 import taichi as ti
 
 from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
+from .rk4 import func_rk4_coeffs
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -153,34 +154,19 @@ def func_rocket_solve(b, n, tau, kp, kb, pull1, info_f: ti.template(), info_i: t
 
 
 @ti.func
-def func_rk4_coeffs(s, h):
-    """[w, ck, ca] of RK4 stage s: the stage's weight in the sum of derivatives, and the next
-    state as y0 + ck k_s + ca sum(w k): the next stage's (ca = 0), or the step's end (ck = 0)."""
-    w = 1.0
-    if s == 1 or s == 2:
-        w = 2.0
-    ck = 0.5 * h
-    ca = 0.0
-    if s == 2:
-        ck = h
-    elif s == 3:
-        ck = 0.0
-        ca = h / 6.0
-    return ti.Vector([w, ck, ca])
-
-
-@ti.func
 def func_rocket_advance(b, s, h, acc, roc: ti.template()):
     """RK4 bookkeeping of the rocket for stage s, given its derivative acc = [ax, ay, qdot]."""
     ks = ti.Vector([roc[b, RVX], roc[b, RVY], acc[0], acc[1], roc[b, RQ], acc[2]])
-    co = func_rk4_coeffs(s, h)
+    co = func_rk4_coeffs(s)
+    ck = co[1] * h
+    ca = co[2] * (h / 6.0)
     for j in ti.static(range(6)):
         if s == 0:
             roc[b, RX0 + j] = roc[b, RX + j]
             roc[b, RAX + j] = ks[j]
         else:
             roc[b, RAX + j] = roc[b, RAX + j] + co[0] * ks[j]
-        roc[b, RX + j] = roc[b, RX0 + j] + co[1] * ks[j] + co[2] * roc[b, RAX + j]
+        roc[b, RX + j] = roc[b, RX0 + j] + ck * ks[j] + ca * roc[b, RAX + j]
     func_rocket_pitch(b, roc)
 
 
