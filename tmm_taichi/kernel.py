@@ -426,12 +426,12 @@ def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), s
             nmax = func_max_lane(nv)
             # the stage loads of a lane after its start, a restart or a deployment (only ever at
             # s = 0; the other lanes' loads are recomputed from the same state, unchanged)
-            stale = ti.Vector([0 for _ in ti.static(range(lanes.LANES))])
-            for q in ti.static(range(lanes.LANES)):
+            stale = False
+            for q in range(lanes.LANES):
                 b = g * lanes.LANES + q
                 if ctl[b, CT_FIN] == 0.0 and ctl[b, CT_VALID] == 0.0:
-                    stale[q] = 1
-            if func_max_lane(stale) != 0:
+                    stale = True
+            if stale:
                 func_pass_loads(g, rows, nv, nmax, True, False, info_f, info_i, seg, scr, roc, ctl)
                 for q in range(lanes.LANES):
                     b = g * lanes.LANES + q
