@@ -1,4 +1,4 @@
-"""The output schema every solver follows (MODEL.md section 11): names, units, meanings."""
+"""The output schema every solver follows (docs/MODEL.md section 11): names, units, meanings."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The MICLIC problem as data: one frozen dataclass per noun of MODEL.md, gathered in `Scenario`.
+"""The MICLIC problem as data: one frozen dataclass per noun of docs/MODEL.md, gathered in `Scenario`.
 
 Every numeric field carries its unit and its allowed range in the field metadata; `__post_init__`
 coerces TOML integers to floats and rejects impossible values with a message naming the dotted
@@ -258,8 +258,8 @@ KINDS = ("miclic", "pinned_chain")
 class Scenario:
     """A whole simulation case.
 
-    kind = "miclic": the rocket tows the line out of the box (MODEL.md sections 2-5).
-    kind = "pinned_chain": the validation chain of MODEL.md section 10: every segment deployed
+    kind = "miclic": the rocket tows the line out of the box (docs/MODEL.md sections 2-5).
+    kind = "pinned_chain": the validation chain of docs/MODEL.md section 10: every segment deployed
     along +x at rest, the first end pinned at P; rocket, thrust, pull-out and arrest are unused.
     """
 
@@ -290,5 +290,5 @@ class Scenario:
 
     @property
     def effective_exhaust_velocity(self) -> float:
-        """c_eff = total impulse / propellant mass, m/s (MODEL.md section 2)."""
+        """c_eff = total impulse / propellant mass, m/s (docs/MODEL.md section 2)."""
         return self.thrust.total_impulse_Ns / self.rocket.propellant_mass

@@ -1,4 +1,4 @@
-"""reference_exudyn: the whole MICLIC model (MODEL.md) in Exudyn, redundant coordinates.
+"""reference_exudyn: the whole MICLIC model (docs/MODEL.md) in Exudyn, redundant coordinates.
 
 One planar rigid body per segment and one for the rocket, 2D revolute joints (Lagrange
 multipliers), generalized-alpha (implicit, index 3). `simulate(scenario)` takes a

@@ -2,7 +2,7 @@
 
 The generalized-alpha solver runs from one stop to the next (`ExudynModel.mbs`, fixed step
 `dt`). A post-step user function looks at every accepted state: it records the outputs of
-MODEL.md section 11 (`recorder.Recorder`), stops the solver when the tail is l_s from P
+docs/MODEL.md section 11 (`recorder.Recorder`), stops the solver when the tail is l_s from P
 (deployment) or the rocket hits the ground. A deployment is then located inside the step by
 three secant iterations on |r_tail - P| = l_s, each integrating one step from the saved start
 of the step; the segment is added there (input at the tail, pointing to P, moving with the tail),

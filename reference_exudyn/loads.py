@@ -1,4 +1,4 @@
-"""External loads of MODEL.md sections 2-4 as vectorised numpy, on the redundant coordinates.
+"""External loads of docs/MODEL.md sections 2-4 as vectorised numpy, on the redundant coordinates.
 
 Every body is a planar rigid body with node coordinates (x, y, angle) of its centre of mass and
 their rates. `node_loads` returns the generalized force (Fx N, Fy N, moment N m about the
@@ -114,7 +114,7 @@ class LoadParams:
             p.__post_init__()
         return p
 
-    # -- rocket mass properties (MODEL.md section 2) -------------------------------------------
+    # -- rocket mass properties (docs/MODEL.md section 2) -------------------------------------------
     def burned_fraction(self, t: float) -> float:
         """s = m_burned / m_prop = impulse_at(t) / total impulse, 1."""
         return self.impulse_at(t) / self._table[3]

@@ -1,4 +1,4 @@
-"""Outputs of MODEL.md section 11 from the accepted states of the Exudyn reference."""
+"""Outputs of docs/MODEL.md section 11 from the accepted states of the Exudyn reference."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Kane's equations of a pinned planar chain of uniform rods, in joint angles (MODEL.md section 10).
+"""Kane's equations of a pinned planar chain of uniform rods, in joint angles (docs/MODEL.md section 10).
 
 Generalized coordinates are the joint angles q_k = phi_k - phi_{k-1} (phi_0 = 0 is the ground),
 so the absolute rod angles are phi = L q with L the lower-triangular matrix of ones. Rod i has

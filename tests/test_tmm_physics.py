@@ -1,4 +1,4 @@
-"""The TMM solver against analytic results and balance laws (MODEL.md sections 5, 6, 10)."""
+"""The TMM solver against analytic results and balance laws (docs/MODEL.md sections 5, 6, 10)."""
 
 import numpy as np
 import pytest

@@ -5,7 +5,7 @@ Per round every running lane attempts one (sub)step of its own length; per RK4 s
 makes the three passes over the chain together (passes.py), and in between each lane does its
 own rocket solve and bookkeeping, one lane after the other, from its row of `ctl`.
 
-Events (MODEL.md section 5): thrust breakpoints are substep boundaries; a deployment found at
+Events (docs/MODEL.md section 5): thrust breakpoints are substep boundaries; a deployment found at
 the end of a (sub)step is located by three secant re-integrations from the saved start of the
 step, the segment is added there, and the rest of the grid step is integrated. Each lane does
 this on its own clock: while one re-integrates, its neighbours go on with their steps.

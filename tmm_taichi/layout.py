@@ -45,7 +45,7 @@ N_TP = 3
  VX, VY,        # output point velocity, m/s
  FX, FY,        # centroid load: gravity + aerodynamics, N
  GX, GY,        # point load at the output: ground (+ pull-out or arrest at the tail), N
- WX, WY, IDN, HH,  # Riccati sweep: w vector, 1/D, h (see MODEL.md section 6)
+ WX, WY, IDN, HH,  # Riccati sweep: w vector, 1/D, h (see docs/MODEL.md section 6)
  C0, S0,        # cos, sin of PHI0
  ) = range(22)
 N_SCR = 22

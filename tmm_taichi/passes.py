@@ -1,4 +1,4 @@
-"""The three passes over the chain of one RK4 stage, for a group of lanes at once (MODEL.md 6).
+"""The three passes over the chain of one RK4 stage, for a group of lanes at once (docs/MODEL.md 6).
 
   backward, tail -> rocket (func_pass_riccati): the Riccati coefficients K_i, b_i of
   f_i = K_i a_I + b_i;

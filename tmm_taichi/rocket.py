@@ -1,4 +1,4 @@
-"""The rocket and its motor, for one simulation b (MODEL.md 2 and 3): thrust table lookups, the
+"""The rocket and its motor, for one simulation b (docs/MODEL.md 2 and 3): thrust table lookups, the
 rocket's loads and its 3x3 solve against the line's Riccati coefficients, and its RK4 state."""
 
 import math
@@ -76,7 +76,7 @@ def func_base_point(b, info_f: ti.template(), info_i: ti.template(), roc: ti.tem
 
 @ti.func
 def func_rocket_solve(b, n, tau, kp, kb, pull1, info_f: ti.template(), info_i: ti.template(), thr: ti.template(), roc: ti.template()):
-    """Rocket loads and the 3x3 solve for (a_R, qdot) given f_1 = K_1 a_B + b_1 (MODEL.md 2, 6);
+    """Rocket loads and the 3x3 solve for (a_R, qdot) given f_1 = K_1 a_B + b_1 (docs/MODEL.md 2, 6);
     kb = [Kxx, Kxy, Kyy, bx, by]; pull1: the first segment's SEG_PULL, kg/m.
 
     Returns [ax, ay, qdot, f1x, f1y, aoa rad, thrust N, mass kg, a_Bx, a_By, pitch inertia kg m^2]."""

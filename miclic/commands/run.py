@@ -1,6 +1,6 @@
 """`miclic run SCENARIO`: one simulation (or the four paper cases in one batch) with the TMM solver.
 
-Writes summary.json and summary.csv (MODEL.md section 11 keys), history.csv (one row per sample,
+Writes summary.json and summary.csv (docs/MODEL.md section 11 keys), history.csv (one row per sample,
 a `run` column naming the run) and the first-look figures as PNG, and prints the summary.
 """
 

@@ -1,4 +1,4 @@
-"""What Khalil (2019) reports (MODEL.md section 9), as data. No simulation here.
+"""What Khalil (2019) reports (docs/MODEL.md section 9), as data. No simulation here.
 
 Every value is read from the paper's text; its figures are not in the project's copy, so the
 reproduction compares with what the text states about them.
@@ -30,7 +30,7 @@ INITIAL_THRUST_N = {1: 10e3, 2: 8e3, 3: 8e3, 4: 12e3}
 TOTAL_IMPULSE_NS = 20e3
 BURN_TIME_S = 2.0
 #: Propellant burned if Table 1's printed burn rates are integrated over 0-2 s, kg (the rocket
-#: carries 15 kg; MODEL.md uses mdot = F / c_eff instead, which burns exactly 15 kg in every case).
+#: carries 15 kg; docs/MODEL.md uses mdot = F / c_eff instead, which burns exactly 15 kg in every case).
 PRINTED_RATE_BURNED_KG = {1: 15.0, 2: 15.0, 3: 13.5, 4: 16.5}
 
 #: Full-deployment ranking criterion the paper uses ("hence case 4 outperforms"): the line is out

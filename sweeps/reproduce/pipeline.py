@@ -42,7 +42,7 @@ class Settings:
     timing_solvers: tuple[str, ...] = ("tmm", "tmm_batch", "kane", "exudyn")
     timing_batch: int = 16
     chain_n: int = 100
-    chain_t_max: float = 2.0         # s, the paper's Fig. 4 span is not given; 2 s as MODEL.md section 10
+    chain_t_max: float = 2.0         # s, the paper's Fig. 4 span is not given; 2 s as docs/MODEL.md section 10
     chain_references: tuple[str, ...] = ("kane", "exudyn")
     exudyn_dt: float = 2.5e-4        # s, Exudyn's (implicit) step for Fig. 4
     flight_overrides: dict = field(default_factory=dict)

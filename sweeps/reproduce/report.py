@@ -64,7 +64,7 @@ def header(res) -> list[str]:
                   f"{s.flight_overrides.get('integration.t_max', 20.0):g} s, so no ground impact and no range), "
                   "short timing and chain runs, a small sensitivity set. Not the reproduction: run without "
                   "`--quick` for that.", ""]
-    lines += ["The scenario is the shipped `paper_2019` (MODEL.md section 8): the paper's rocket, line, launch and "
+    lines += ["The scenario is the shipped `paper_2019` (docs/MODEL.md section 8): the paper's rocket, line, launch and "
               "thrust cases, and the project's values for everything the paper does not give (listed under "
               "[Sensitivity](#sensitivity-to-what-the-paper-does-not-give)). All flights are the Riccati-TMM solver "
               "(`tmm_taichi`, RK4, dt = 1e-3 s, as the paper). The project's copy of the paper has its text and "
@@ -111,7 +111,7 @@ def _scales_text() -> str:
 # -- the numbers ----------------------------------------------------------------------------------
 def numbers(res) -> list[str]:
     m = res.metrics
-    lines = ["## The numbers the paper reports (MODEL.md section 9)", "",
+    lines = ["## The numbers the paper reports (docs/MODEL.md section 9)", "",
              "Shipped scenario, TMM. Tensions in kN. The relative difference is left out where the paper's value "
              "is near zero (the vertical velocities). Definitions: the tension just before / after 0.75 s are the "
              "history samples (every 0.01 s) at 0.74 s and 0.75 s; the mean powered tension is the time average "
@@ -174,7 +174,7 @@ def figures(res) -> list[str]:
     lines += ["### Fig. 3: computational time against the number of segments", "", _img(res, "fig3_timing", "Fig. 3"), "",
               "**Paper:** Riccati-TMM keeps the same matrix size whatever N, Kane's matrices grow with N, and "
               "Riccati-TMM is faster (no numbers are given).", "",
-              f"**Ours:** validation chain (MODEL.md section 10), wall time per step, fastest of {tm.repeats} run(s) of "
+              f"**Ours:** validation chain (docs/MODEL.md section 10), wall time per step, fastest of {tm.repeats} run(s) of "
               f"{tm.t_max * 1e3:.0f} steps at dt = 1e-3 s for every solver; TMM without its kernel compile, "
               "`TMM (batch)` is the time per simulation in a batch of "
               f"{res.settings.timing_batch}; Kane with OpenBLAS on one thread. Other work shared this 2-core machine, "
@@ -184,7 +184,7 @@ def figures(res) -> list[str]:
               "|---|" + "---|" * len(piv.columns)]
     lines += [f"| {n} | " + " | ".join(f"{v:.3g}" for v in row) + " |" for n, row in piv.iterrows()]
     s_tmm = tm.slopes.get("tmm", math.nan)
-    lines += ["", "TMM's cost per step is O(N) by construction (one sweep each way, MODEL.md section 6)"
+    lines += ["", "TMM's cost per step is O(N) by construction (one sweep each way, docs/MODEL.md section 6)"
               + (f"; its fitted slope {s_tmm:.2f} is near 1" if 0.8 <= s_tmm <= 1.25 else
                  (f"; its fitted slope {s_tmm:.2f} is below 1 because at these sizes a single run is dominated by "
                   "fixed costs (the kernel launch, the event logic)" if s_tmm < 0.8 else
@@ -232,7 +232,7 @@ def figures(res) -> list[str]:
               + ", ".join(f"{_kn(v)}" for v in _per_case(m, "coast_tension_N").values())
               + " (cases 1-4): once the motor stops, the line already in the air (about 700 kg against a 45 kg "
               "rocket) flies on with its own momentum and hardly pulls on the rocket. The rise after full deployment "
-              "is the elastic arrest (MODEL.md section 4) stopping the line.", ""]
+              "is the elastic arrest (docs/MODEL.md section 4) stopping the line.", ""]
     # Fig. 7
     fl_rows = []
     for k, h in fl.histories.items():
@@ -312,7 +312,7 @@ def sensitivity(res) -> list[str]:
              "The paper gives the rocket's mass, propellant, launch and thrust, the line's length and linear mass, "
              "and the step. It gives no rocket diameter, inertia, centre of mass or aerodynamic coefficients, no "
              "line diameter or drag coefficients, and no pick-up model for the line leaving the box (it cites "
-             "ref. [25] for the reactions at the last segment). Those are the project's assumptions (MODEL.md "
+             "ref. [25] for the reactions at the last segment). Those are the project's assumptions (docs/MODEL.md "
              "section 8); the ones varied here:", "",
              "| parameter | key | shipped | search box |", "|---|---|---|---|"]
     for p in sens.params:
@@ -527,7 +527,7 @@ def discussion(res) -> list[str]:
               f"{dF / 1e3:.0f} kN); the paper's, about 10 kN, is larger than the thrust step. With rigid segments and "
               "ideal hinges (ours and the paper's model) the base force is an algebraic function of the accelerations, "
               "so a thrust step is shared at once between the rocket's inertia and the line's effective inertia at the "
-              "base (MODEL.md section 6: f_1 = K_1 a_B + b_1); for a line pulling nearly along the rocket's axis, as "
+              "base (docs/MODEL.md section 6: f_1 = K_1 a_B + b_1); for a line pulling nearly along the rocket's axis, as "
               "here, the base force then rises by less than the thrust step. A larger step needs an overshoot (an "
               "elastic bridle or line, which neither model has), or the paper's 15 kN is the level later in the 16 kN "
               f"phase: ours reaches {_kn(m.get('case2_tension_peak_N'))} by its end at 1.25 s.", ""]
@@ -575,7 +575,7 @@ def discussion(res) -> list[str]:
                 f"but its rocket lands {'shortest' if rk[-1] == 4 else 'at position ' + str(rk.index(4) + 1)}. Our "
                 f"ranges are shaped by the arrest: the rockets are at x = {np.nanmin(xs_full):.0f}-{np.nanmax(xs_full):.0f} m "
                 f"at full deployment and land at {np.nanmin(ranges):.0f}-{np.nanmax(ranges):.0f} m, pulled back by the "
-                "elastic arresting link (MODEL.md section 4), which the paper does not describe. The paper reports no "
+                "elastic arresting link (docs/MODEL.md section 4), which the paper does not describe. The paper reports no "
                 "ranges, so this cannot be compared; it is why the criterion is stated with the result.")
     lines += [txt, ""]
 
@@ -594,11 +594,11 @@ def discussion(res) -> list[str]:
     lines += ["**What the paper leaves open.**", "",
               "- *Table 1's burn rates* integrate to 15, 15, 13.5 and 16.5 kg over 2 s for a 15 kg propellant load "
               "(the progressive and regressive rates are not proportional to their thrust). The model burns "
-              "mdot = F / c_eff, exactly 15 kg in every case (MODEL.md section 2). Giving cases 3 and 4 the printed "
+              "mdot = F / c_eff, exactly 15 kg in every case (docs/MODEL.md section 2). Giving cases 3 and 4 the printed "
               f"totals (flow still proportional to the thrust) changes our numbers by: {burn_txt}. The inconsistency "
               "does not explain the differences above.",
               "- *The hinge transfer matrix, eq. (8),* is garbled in the project's copy (8 rows for a 7-element state, "
-              "one row all u_4,3). We use the Riccati recursion of MODEL.md section 6, which follows from the hinge "
+              "one row all u_4,3). We use the Riccati recursion of docs/MODEL.md section 6, which follows from the hinge "
               "conditions the paper states in words (equal accelerations and forces on both sides, no moment). On the "
               + (f"validation chain TMM matches the independent Kane solver to {kane_d:.1e} rad (Fig. 4), so our "
                  "recursion is right for our model; " if kane_d == kane_d else "validation chain (Kane not run here); ")
@@ -607,7 +607,7 @@ def discussion(res) -> list[str]:
               "line diameters and drag coefficients; the pick-up model; the launcher. The sensitivity section shows "
               "which of them set the reported numbers.",
               "- *Other choices* the paper does not state: a new segment leaves the box moving with the tail (no "
-              "pick-up impulse, MODEL.md section 4), no launcher rail, a constant centre of mass, penalty ground "
+              "pick-up impulse, docs/MODEL.md section 4), no launcher rail, a constant centre of mass, penalty ground "
               "contact (it acts on the line near the box; not varied here) and an elastic arrest that acts only "
               "after full deployment, so not on the reported numbers (but on the range).", ""]
     return lines
