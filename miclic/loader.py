@@ -25,6 +25,11 @@ SECTION_TYPES = {
     "pullout": PullOut, "arrest": Arrest, "launch": Launch, "integration": Integration, "outputs": Outputs,
 }
 THRUST_KEYS = ("case", "table", "eng")
+#: Keys of earlier model versions: a file or override that sets one gets what replaced it.
+REMOVED_KEYS = {
+    ("arrest", "damping"): "was removed in model version 3: the arresting rope dissipates through its "
+                           "hysteresis, arrest.energy_return (e_a, the fraction of stored energy given back)",
+}
 
 
 def shipped(prefix: str = "") -> list[str]:
@@ -99,19 +104,21 @@ def thrust_from_spec(spec: Any, base_dir: Path | None = None) -> ThrustCurve:
         return spec
     if not isinstance(spec, Mapping):
         raise ScenarioError(f"thrust = {spec!r} is invalid: must be a table with one of {', '.join(THRUST_KEYS)}")
-    _reject_unknown(spec, (*THRUST_KEYS, "name"), "thrust")
+    _reject_unknown(spec, (*THRUST_KEYS, "name", "scale"), "thrust")
     given = [k for k in THRUST_KEYS if k in spec]
     if len(given) != 1:
         raise ScenarioError(f"thrust = {dict(spec)!r} is invalid: must give exactly one of {', '.join(THRUST_KEYS)}")
     key = given[0]
     if key == "case":
-        return ThrustCurve.paper_case(spec["case"])
-    if key == "table":
-        return ThrustCurve.table(spec["table"], name=spec.get("name", "table"))
-    eng = Path(spec["eng"])
-    if not eng.is_absolute() and base_dir is not None:
-        eng = base_dir / eng
-    return ThrustCurve.from_eng(eng)
+        curve = ThrustCurve.paper_case(spec["case"])
+    elif key == "table":
+        curve = ThrustCurve.table(spec["table"], name=spec.get("name", "table"))
+    else:
+        eng = Path(spec["eng"])
+        if not eng.is_absolute() and base_dir is not None:
+            eng = base_dir / eng
+        curve = ThrustCurve.from_eng(eng)
+    return curve.scaled(spec["scale"]) if "scale" in spec else curve
 
 
 def _line_from_dict(spec: Any) -> Line:
@@ -144,6 +151,8 @@ def _build(cls, spec: Any, where: str):
 
 def _reject_unknown(spec: Mapping, allowed, where: str) -> None:
     for key in spec:
+        if (where, key) in REMOVED_KEYS:
+            raise ScenarioError(f"{where}.{key} = {spec[key]!r} is invalid: {where}.{key} {REMOVED_KEYS[(where, key)]}")
         if key not in allowed:
             raise ScenarioError(f"{where}.{key} = {spec[key]!r} is invalid: unknown key; allowed keys are {', '.join(allowed)}"
                                 if where != "scenario" else
@@ -197,14 +206,19 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any], base_dir: 
     segment beyond the line's end, say) run once at the end, so the order of the keys never
     matters (rocket.mass=14 with rocket.propellant_mass=10 works either way round)."""
     parts = {f.name: getattr(scenario, f.name) for f in dataclasses.fields(scenario)}
+    scale = scenario.thrust.scale
     tree: dict = {}
     for key, value in overrides.items():
         tokens = parse_key(key)
         head = tokens[0]
         if head == "thrust":
-            if len(tokens) != 2 or tokens[1] not in THRUST_KEYS:
-                raise ScenarioError(f"{key} = {value!r} is invalid: thrust overrides are thrust.case, thrust.table or thrust.eng")
-            parts["thrust"] = thrust_from_spec({tokens[1]: value}, base_dir)
+            if len(tokens) != 2 or tokens[1] not in (*THRUST_KEYS, "scale"):
+                raise ScenarioError(f"{key} = {value!r} is invalid: thrust overrides are thrust.case, thrust.table, "
+                                    "thrust.eng or thrust.scale")
+            if tokens[1] == "scale":
+                scale = value
+            else:  # a new curve keeps the scenario's scale
+                parts["thrust"] = thrust_from_spec({tokens[1]: value}, base_dir)
             continue
         if head not in parts:
             raise ScenarioError(f"{key} = {value!r} is invalid: unknown key {head!r}; allowed keys are {', '.join(parts)}")
@@ -218,6 +232,8 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any], base_dir: 
         node[tokens[-1]] = _Leaf(value, key)
     for head, sub in tree.items():
         parts[head] = sub.value if isinstance(sub, _Leaf) else _apply(parts[head], sub, head)
+    if parts["thrust"].scale != scale:
+        parts["thrust"] = parts["thrust"].scaled(scale)
     return Scenario(**parts)
 
 
@@ -248,6 +264,9 @@ def _apply(obj: Any, tree: dict, path: str):
     names = [f.name for f in dataclasses.fields(obj)]
     changes = {}
     for name, sub in tree.items():
+        if (path, name) in REMOVED_KEYS:
+            leaf = _first_leaf(sub)
+            raise ScenarioError(f"{leaf.key} = {leaf.value!r} is invalid: {path}.{name} {REMOVED_KEYS[(path, name)]}")
         if name not in names:
             leaf = _first_leaf(sub)
             raise ScenarioError(f"{leaf.key} = {leaf.value!r} is invalid: unknown key {name!r}; allowed keys are {', '.join(names)}")

@@ -4,22 +4,43 @@ from __future__ import annotations
 
 #: Summary record, one per simulation: key -> (unit, meaning).
 SUMMARY: dict[str, tuple[str, str]] = {
-    "status": ("", "'ok' (rocket reached the ground), 't_max', or 'diverged'"),
-    "range_m": ("m", "x of the rocket's centre of mass at ground impact"),
-    "flight_time_s": ("s", "time of ground impact"),
+    "status": ("", "'ok' (the end condition of integration.end was met), 't_max', or 'diverged'"),
+    "range_m": ("m", "x of the rocket's centre of mass at the impact (base or nose at the ground)"),
+    "flight_time_s": ("s", "time of the impact"),
+    "rest_time_s": ("s", "end = 'rest': time the run ended at rest (NaN for end = 'impact' or if never); ensemble number only"),
+    "rocket_rest_x_m": ("m", "x of the rocket's centre of mass at the end of the run"),
     "peak_tension_N": ("N", "largest |f_1|, the force at the rocket base, sampled every step"),
     "peak_tension_time_s": ("s", "when peak_tension_N happened"),
-    "burnout_time_s": ("s", "last time the thrust is positive"),
-    "segments_at_burnout": ("1", "segments deployed at burnout"),
+    "peak_tension_powered_N": ("N", "largest |f_1| while the thrust is positive (the bridle's design load)"),
+    "burnout_time_s": ("s", "last time the thrust is positive (NaN if the run ended before it)"),
+    "segments_at_burnout": ("1", "segments deployed at burnout (NaN if the run ended before it)"),
     "full_deployment_time_s": ("s", "time the last segment deployed (NaN if never)"),
     "vy_at_full_deployment_mps": ("m/s", "rocket vertical velocity at full deployment"),
     "max_abs_aoa_powered_deg": ("deg", "largest |angle of attack| while the thrust is positive"),
     "peak_tail_acceleration_mps2": ("m/s^2", "largest tail-point acceleration while the line is still coming out"),
-    "peak_arrest_force_N": ("N", "largest arresting-link force (NaN without arrest)"),
+    "peak_arrest_force_N": ("N", "largest arresting-rope tension (NaN without arrest or if the line never fully deployed)"),
+    "arrest_broken": ("", "whether the arresting rope broke (false without a break load)"),
+    "arrest_break_time_s": ("s", "when the rope broke (NaN if it did not)"),
     "segments_deployed": ("1", "segments deployed at the end"),
+    "laydown_near_m": ("m", "smallest x over the explosive section's points at the end (NaN unless fully deployed)"),
+    "laydown_far_m": ("m", "largest x over the explosive section's points at the end (NaN unless fully deployed)"),
+    "laydown_straightness": ("1", "distance between the explosive section's end points / its length (1: straight)"),
+    "laydown_max_height_m": ("m", "largest y over the explosive section's points at the end"),
+    "energy_thrust_J": ("J", "work of the thrust, integral of F u . v_R"),
+    "energy_aero_rocket_J": ("J", "work of the rocket's aerodynamics, integral of (D + L) . v_R + M q"),
+    "energy_aero_line_J": ("J", "work of the line's aerodynamics"),
+    "energy_ground_J": ("J", "work of every ground force (segment points, rocket base and nose)"),
+    "energy_pickup_J": ("J", "work of the pull-out force plus the energy each new segment brings in (> 0: created)"),
+    "energy_arrest_J": ("J", "work of the arresting rope on the tail"),
+    "energy_mass_loss_J": ("J", "energy the burnt propellant carries away, integral of mdot (|v_R|^2/2 + g y_R) + Jdot q^2/2"),
+    "energy_mechanical_change_J": ("J", "E_end - E_0 of the rocket and the deployed line"),
+    "energy_residual_rel": ("1", "|E_end - E_0 - sum of the terms| / sum of the terms' magnitudes"),
     "energy_drift_rel": ("1", "validation chain: max |E - E0| / (total weight x total length)"),
-    "end_time_s": ("s", "time the run ended (impact, t_max or divergence)"),
+    "end_time_s": ("s", "time the run ended (impact, rest, t_max or divergence)"),
 }
+#: The work and flux terms of the energy ledger (MODEL.md section 12), in the order they are summed.
+ENERGY_TERMS = ("energy_thrust_J", "energy_aero_rocket_J", "energy_aero_line_J", "energy_ground_J",
+                "energy_pickup_J", "energy_arrest_J", "energy_mass_loss_J")
 SUMMARY_KEYS = tuple(SUMMARY)
 
 #: History columns, sampled every `outputs.history_every` steps: column -> unit.

@@ -100,10 +100,12 @@ class Rocket(_Validated):
     inertia: float = num(12.8, "kg m^2", gt=0.0, doc="pitch inertia at launch")
     inertia_burnout: float = num(9.6, "kg m^2", gt=0.0, doc="pitch inertia at burnout")
     x_cg: float = num(0.80, "m", ge=0.0, le=50.0, doc="base-to-centre-of-mass distance")
+    length: float = num(2.0, "m", gt=0.0, le=100.0, doc="base-to-nose length L_R (the nose is a ground-contact point)")
 
     def validate(self):
         check(self.propellant_mass < self.mass, "rocket.propellant_mass", self.propellant_mass,
               f"< rocket.mass = {self.mass:g} kg")
+        check(self.x_cg <= self.length, "rocket.x_cg", self.x_cg, f"<= rocket.length = {self.length:g} m (the centre of mass lies on the body)")
 
 
 @dataclass(frozen=True)
@@ -120,13 +122,18 @@ class RocketAero(_Validated):
 
 @dataclass(frozen=True)
 class LineSection(_Validated):
-    """One section of the line: length m, linear mass kg/m, diameter m. Checked by `Line`."""
+    """One section of the line: length m, linear mass kg/m, diameter m, and whether it is the
+    explosive section whose lay-down is reported (MODEL.md section 3). Checked by `Line`."""
 
     prefix: ClassVar[str] = "line.sections[]"
     length: float = num(100.0, "m", gt=0.0, le=10000.0)
     linear_mass: float = num(7.0, "kg/m", gt=0.0, le=1000.0)
     diameter: float = num(0.06, "m", ge=0.0, le=2.0)
     name: str = ""
+    explosive: bool = False
+
+    def validate(self):
+        check(isinstance(self.explosive, bool), "line.sections[].explosive", self.explosive, "true or false")
 
 
 @dataclass(frozen=True)
@@ -134,7 +141,7 @@ class Line(_Validated):
     """The line charge: sections in order from the rocket, cut into rigid segments."""
 
     prefix: ClassVar[str] = "line"
-    sections: tuple[LineSection, ...] = (LineSection(100.0, 7.0, 0.06, "explosive"), LineSection(50.0, 0.5, 0.02, "rope"))
+    sections: tuple[LineSection, ...] = (LineSection(100.0, 7.0, 0.06, "explosive", True), LineSection(50.0, 0.5, 0.02, "rope"))
     segment_length: float = num(1.0, "m", gt=0.0, le=100.0)
     cn: float = num(1.2, "1", ge=0.0, le=10.0, doc="cross-flow (normal) drag coefficient")
     ct: float = num(0.02, "1", ge=0.0, le=10.0, doc="skin-friction (tangential) coefficient")
@@ -155,6 +162,24 @@ class Line(_Validated):
                   f"a whole number (>= 1) of segments of line.segment_length = {self.segment_length:g} m")
             total += round(ratio)
         check(total <= self.MAX_SEGMENTS, "line.sections", f"{total} segments", f"at most {self.MAX_SEGMENTS} segments in all")
+        marked = [k for k, sec in enumerate(sections) if sec.explosive]
+        check(len(marked) <= 1, "line.sections", f"explosive = true on sections {marked}", "at most one explosive section")
+
+    @property
+    def explosive_index(self) -> int:
+        """Index of the explosive section: the one marked `explosive`, else the first (MODEL.md 3)."""
+        return next((k for k, sec in enumerate(self.sections) if sec.explosive), 0)
+
+    @property
+    def explosive_segments(self) -> tuple[int, int]:
+        """(first, last) 1-based segment numbers of the explosive section."""
+        first = 1
+        for k, sec in enumerate(self.sections):
+            n = round(sec.length / self.segment_length)
+            if k == self.explosive_index:
+                return first, first + n - 1
+            first += n
+        raise AssertionError("unreachable: explosive_index is a valid section")
 
     @property
     def n_segments(self) -> int:
@@ -197,23 +222,34 @@ class Ground(_Validated):
 
 @dataclass(frozen=True)
 class PullOut(_Validated):
-    """Pull-out resistance F = -beta lambda_next |v_tail| v_tail on the tail."""
+    """Pull-out resistance F = -(T_0 tanh(|v|/v_f)/|v| + beta lambda_next |v|) v on the tail
+    (MODEL.md section 4). beta < 1/2 creates energy (the ledger shows how much)."""
 
     prefix: ClassVar[str] = "pullout"
-    beta: float = num(0.25, "1", ge=0.0, le=10.0, doc="pick-up factor (1 = classical lambda v^2)")
+    beta: float = num(0.5, "1", ge=0.0, le=10.0, doc="pick-up factor (1/2 loss-free, 1 plastic; < 1/2 creates energy)")
+    static_force: float = num(0.0, "N", ge=0.0, le=1e6, doc="static pull-out force T_0 (tie-downs, friction)")
+
+
+ARREST_MODELS = ("rope", "none")
 
 
 @dataclass(frozen=True)
 class Arrest(_Validated):
-    """Elastic arresting link from the tail to the box, active once the line is fully out."""
+    """The tension-only hysteretic arresting rope from the tail to the box, active once the line
+    is fully out (MODEL.md section 4): loading T = k_a s, unloading with k_a / e_a."""
 
     prefix: ClassVar[str] = "arrest"
-    model: str = "elastic"
-    stiffness: float = num(5e3, "N/m", ge=0.0)
-    damping: float = num(100.0, "N s/m", ge=0.0)
+    model: str = "rope"
+    stiffness: float = num(5e3, "N/m", ge=0.0, le=1e9, doc="loading stiffness k_a")
+    energy_return: float = num(0.5, "1", ge=0.05, le=1.0, doc="e_a: fraction of the stored energy given back on unloading (1: elastic)")
+    slack_length: float = num(0.0, "m", ge=0.0, le=10000.0, doc="L_slack: tail distance from P at which the rope goes taut")
+    break_load: float = num(0.0, "N", ge=0.0, doc="the rope breaks when its tension exceeds this; 0: never")
 
     def validate(self):
-        check(self.model in ("elastic", "none"), "arrest.model", self.model, "'elastic' or 'none'")
+        if self.model == "elastic":
+            raise ScenarioError("arrest.model = 'elastic' is invalid: model version 3 replaced the elastic link with "
+                                "the hysteretic rope: use 'rope' (energy_return = 1 makes it elastic) or 'none'")
+        check(self.model in ARREST_MODELS, "arrest.model", self.model, " or ".join(repr(m) for m in ARREST_MODELS))
 
 
 @dataclass(frozen=True)
@@ -225,14 +261,22 @@ class Launch(_Validated):
     speed: float = num(5.0, "m/s", ge=0.0, le=1000.0)
 
 
+END_MODES = ("impact", "rest")
+
+
 @dataclass(frozen=True)
 class Integration(_Validated):
     """Fixed-step RK4 settings."""
 
     prefix: ClassVar[str] = "integration"
     dt: float = num(1e-3, "s", ge=1e-6, le=1e-2, doc="fixed step")
-    t_max: float = num(20.0, "s", gt=0.0, le=1000.0, doc="end time if the rocket has not landed")
+    t_max: float = num(30.0, "s", gt=0.0, le=1000.0, doc="end time if the run has not ended before")
     impact_after: float = num(0.2, "s", ge=0.0, doc="ground impact counts only after this time")
+    end: str = "impact"
+    rest_energy: float = num(1.0, "J", gt=0.0, le=1e9, doc="end = 'rest': total kinetic energy below which the line lies still")
+
+    def validate(self):
+        check(self.end in END_MODES, "integration.end", self.end, " or ".join(repr(m) for m in END_MODES))
 
 
 @dataclass(frozen=True)

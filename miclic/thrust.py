@@ -53,6 +53,7 @@ class ThrustCurve:
     times_s: tuple[float, ...]
     thrust_N: tuple[float, ...]
     name: str = "table"
+    scale: float = 1.0  # the factor already applied to thrust_N (`thrust.scale`), recorded for re-scaling
 
     def __post_init__(self):
         times = tuple(float(t) for t in self.times_s)
@@ -123,6 +124,15 @@ class ThrustCurve:
         if pts[0][0] > 0.0:
             pts.insert(0, (0.0, 0.0))
         return cls.table(pts, name=header.split()[0])
+
+    def scaled(self, factor: float) -> ThrustCurve:
+        """The same curve with every thrust multiplied by factor / self.scale, so that `scale` is
+        the factor from the unscaled table (a motor performing 5 % above its table: 1.05). The
+        propellant mass is the scenario's, so c_eff scales with the thrust."""
+        if isinstance(factor, bool) or not isinstance(factor, (int, float)) or not (0.1 <= factor <= 10.0):
+            raise ScenarioError(f"thrust.scale = {factor!r} is invalid: must be a finite number >= 0.1 and <= 10 (1: the table as given)")
+        k = float(factor) / self.scale
+        return dataclasses.replace(self, thrust_N=tuple(f * k for f in self.thrust_N), scale=float(factor))
 
     # -- derived quantities -------------------------------------------------------------------
     @property

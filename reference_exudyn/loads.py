@@ -103,8 +103,8 @@ class LoadParams:
         p = cls(kind=sc.kind, g=sc.environment.gravity, rho=sc.environment.density, wind=sc.environment.wind,
                 ls=ls, seg_mass=lam * ls, seg_lambda=lam, seg_d=np.asarray(dia, float), cn=sc.line.cn, ct=sc.line.ct,
                 ground=sc.ground.enabled, kg=sc.ground.stiffness, cg=sc.ground.damping, mu=sc.ground.friction,
-                vf=sc.ground.friction_velocity, beta=sc.pullout.beta, arrest=sc.arrest.model == "elastic",
-                ka=sc.arrest.stiffness, ca=sc.arrest.damping)
+                vf=sc.ground.friction_velocity, beta=sc.pullout.beta, arrest=sc.arrest.model == "rope",
+                ka=sc.arrest.stiffness, ca=0.0)
         if sc.kind == "miclic":
             r, a = sc.rocket, sc.rocket_aero
             p.m0, p.m_prop, p.J0, p.Jb, p.x_cg, p.d_r = r.mass, r.propellant_mass, r.inertia, r.inertia_burnout, r.x_cg, r.diameter

@@ -120,6 +120,9 @@ def _summary(scenarios, out: np.ndarray) -> pd.DataFrame:
         data[key] = pd.array(np.where(np.isnan(data[key]), -1, data[key]).astype(int)).astype("Int64")
         data[key][data[key] < 0] = pd.NA
     df = pd.DataFrame(data)
+    for key in SUMMARY_KEYS:
+        if key not in df:
+            df[key] = np.nan
     return df[list(SUMMARY_KEYS)]
 
 

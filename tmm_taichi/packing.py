@@ -115,7 +115,7 @@ def pack(scenarios: list[Scenario], history_of: list[int], n_lanes: int) -> Pack
         f[L.CD0], f[L.CD2], f[L.CLA], f[L.CMA], f[L.CMQ] = a.cd0, a.cd2, a.cla, a.cma, a.cmq
         f[L.LSEG] = ln.segment_length
         f[L.KG], f[L.CG], f[L.MU], f[L.VF] = gr.stiffness, gr.damping, gr.friction, gr.friction_velocity
-        f[L.KA], f[L.CA] = sc.arrest.stiffness, sc.arrest.damping
+        f[L.KA], f[L.CA] = sc.arrest.stiffness, 0.0
         f[L.ELEV], f[L.V0] = math.radians(sc.launch.elevation_deg), sc.launch.speed
         f[L.DT], f[L.TMAX], f[L.TIMPACT] = sc.integration.dt, sc.integration.t_max, sc.integration.impact_after
         f[L.TBURN], f[L.ITOTAL] = sc.thrust.burnout_time_s, sc.thrust.total_impulse_Ns
@@ -123,7 +123,7 @@ def pack(scenarios: list[Scenario], history_of: list[int], n_lanes: int) -> Pack
         i[L.NTOT] = ln.n_segments
         i[L.KIND] = L.KIND_PINNED if pinned else L.KIND_MICLIC
         i[L.GROUND_ON] = int(gr.enabled)
-        i[L.ARREST_ON] = int(sc.arrest.model == "elastic" and not pinned)
+        i[L.ARREST_ON] = int(sc.arrest.model == "rope" and not pinned)
         i[L.NPTS] = 0 if pinned else len(sc.thrust.times_s)  # the chain has no thrust, hence no breakpoints
         i[L.HSLOT] = slot_of.get(b, -1)
         i[L.HEVERY] = sc.outputs.history_every
