@@ -1,4 +1,5 @@
-"""The `miclic` command: thin sub-commands over the library (run, sweep, crosscheck, reproduce, bench).
+"""The `miclic` command: thin sub-commands over the library (run, sweep, crosscheck, reproduce, bench,
+calibrate).
 
 Each sub-command lives in `miclic/commands/<name>.py` with `add_arguments(parser)` and
 `main(args) -> int`; solvers are imported only when their command runs. Bad input
@@ -21,6 +22,7 @@ COMMANDS = {
     "crosscheck": "compare the TMM solver with the Exudyn and Kane references, quantity by quantity",
     "reproduce": "regenerate the paper's figures and numbers into docs/REPRODUCTION.md",
     "bench": "measure TMM throughput (runs per second, ns per segment-stage, compile time)",
+    "calibrate": "fit uncertain scenario parameters to observed numbers (CMA-ES over batched flights)",
 }
 
 
