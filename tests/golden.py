@@ -8,15 +8,19 @@ this file catches unintended changes to results that were already cross-checked.
 from pathlib import Path
 
 import miclic
+from miclic.outputs import ENERGY_TERMS
 
 DATA = Path(__file__).parent / "data" / "tmm_golden_summary.csv"
-KEYS = ["range_m", "flight_time_s", "peak_tension_N", "peak_tension_time_s", "segments_at_burnout",
-        "full_deployment_time_s", "vy_at_full_deployment_mps", "max_abs_aoa_powered_deg",
-        "peak_tail_acceleration_mps2", "peak_arrest_force_N", "segments_deployed", "energy_drift_rel"]
+KEYS = ["range_m", "flight_time_s", "rocket_rest_x_m", "peak_tension_N", "peak_tension_time_s", "peak_tension_powered_N",
+        "segments_at_burnout", "full_deployment_time_s", "vy_at_full_deployment_mps", "max_abs_aoa_powered_deg",
+        "peak_tail_acceleration_mps2", "peak_arrest_force_N", "segments_deployed", "laydown_near_m", "laydown_far_m",
+        "laydown_straightness", "laydown_max_height_m", *ENERGY_TERMS, "energy_mechanical_change_J",
+        "energy_residual_rel", "energy_drift_rel"]
 
 
 def golden_cases():
     cases = {f"paper_case{c}": miclic.load_scenario("paper_2019", {"thrust.case": c}) for c in (1, 2, 3, 4)}
+    cases["baseline"] = miclic.load_scenario("baseline")
     cases["chain_10"] = miclic.load_scenario("validation_chain", {"line.sections[0].length": 10,
                                                                   "outputs.phi_segments": [1]})
     return cases

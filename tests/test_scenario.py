@@ -66,7 +66,19 @@ def test_replace_makes_validated_variants():
     ({"nonsense": 1}, "nonsense", "allowed keys are"),
     ({"rocket.mass": "heavy"}, "rocket.mass", "finite number"),
     ({"launch.elevation_deg": math.nan}, "launch.elevation_deg", "finite"),
-    ({"arrest.model": "rubber"}, "arrest.model", "'elastic' or 'none'"),
+    ({"arrest.model": "rubber"}, "arrest.model", "'rope' or 'none'"),
+    ({"arrest.model": "elastic"}, "arrest.model", "'rope' (energy_return = 1 makes it elastic)"),
+    ({"arrest.damping": 100.0}, "arrest.damping", "removed in model version 3"),
+    ({"arrest.energy_return": 0.01}, "arrest.energy_return", ">= 0.05 and <= 1"),
+    ({"arrest.slack_length": -1.0}, "arrest.slack_length", ">= 0"),
+    ({"arrest.break_load": -5.0}, "arrest.break_load", ">= 0"),
+    ({"pullout.static_force": -1.0}, "pullout.static_force", ">= 0"),
+    ({"rocket.length": 0.5}, "rocket.x_cg", "<= rocket.length = 0.5 m"),
+    ({"integration.end": "landing"}, "integration.end", "'impact' or 'rest'"),
+    ({"integration.rest_energy": 0.0}, "integration.rest_energy", "> 0"),
+    ({"line.sections[1].explosive": True}, "line.sections", "at most one explosive section"),
+    ({"line.sections[0].explosive": "yes"}, "line.sections[0].explosive", "true or false"),
+    ({"thrust.scale": 20.0}, "thrust.scale", "<= 10"),
     ({"outputs.phi_segments": [0]}, "outputs.phi_segments[0]", ">= 1"),
     ({"outputs.phi_segments": [151]}, "outputs.phi_segments[0]", "between 1 and 150"),
     ({"thrust.table": []}, "thrust.table", "at least two"),
@@ -94,7 +106,7 @@ def test_unknown_toml_keys_and_tables(tmp_path):
     bad.write_text('[rocket\nmass = 60.0\n')
     with pytest.raises(ScenarioError, match="not valid TOML"):
         miclic.load_scenario(bad)
-    with pytest.raises(ScenarioError, match="TOML file or one of paper_2019"):
+    with pytest.raises(ScenarioError, match="TOML file or one of baseline, paper_2019"):
         miclic.load_scenario("no_such_scenario")
 
 

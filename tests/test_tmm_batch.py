@@ -24,6 +24,13 @@ def _mixed_batch():
         }))
     scs.insert(10, chain(10, **{"integration.t_max": 0.5}))
     scs.insert(40, chain(5, **{"integration.t_max": 0.5}))
+    # version 3 features to their end, at the positions compared alone: a rest run with a static
+    # pull-out force and a rope that breaks; a run to impact with a slack rope
+    scs[17] = paper(2, **{"line.sections[0].length": 30.0, "line.sections[1].length": 10.0, "pullout.static_force": 150.0,
+                          "arrest.break_load": 2e4, "integration.end": "rest", "integration.t_max": 30.0,
+                          "outputs.history_every": 5, "outputs.phi_segments": [1, 40]})
+    scs[63] = paper(3, **{"line.sections[0].length": 40.0, "arrest.slack_length": 5.0, "arrest.energy_return": 0.3,
+                          "outputs.history_every": 5, "outputs.phi_segments": [1, 40]})
     return scs
 
 
@@ -37,6 +44,9 @@ def test_batch_invariance_bit_identical(tmm):
                                       batch.summary.iloc[[k]].reset_index(drop=True), check_exact=True)
         pd.testing.assert_frame_equal(alone.histories[0], batch.histories[k], check_exact=True)
     assert set(batch.summary["status"]) <= {"ok", "t_max"}
+    v3 = batch.summary.iloc[[17, 63]]
+    assert v3["arrest_broken"].tolist() == [True, False] and not np.isnan(v3["rest_time_s"].iloc[0])
+    assert v3["laydown_far_m"].notna().all() and v3["energy_residual_rel"].lt(1e-4).all()
 
 
 def test_divergence_is_a_status_and_spares_the_batch(tmm):

@@ -22,7 +22,12 @@ def _batch():
                           "outputs.history_every": 4, "outputs.phi_segments": [1, 30]})
            for case in (1, 2, 3, 4)]
     scs.insert(2, chain(6, **{"integration.t_max": 0.3}))
-    return scs  # 5 simulations: a full group of 4 and one group with 3 empty lanes
+    # version 3 to the end of the run: impact, rest, a static pull-out force, a rope that breaks
+    short = {"line.sections[0].length": 20.0, "line.sections[1].length": 10.0, "outputs.history_every": 20,
+             "outputs.phi_segments": [1, 30]}
+    scs.append(paper(4, **short, **{"pullout.static_force": 200.0, "arrest.break_load": 1.5e4}))
+    scs.append(paper(1, **short, **{"integration.end": "rest", "integration.t_max": 12.0}))
+    return scs  # 7 simulations: a full group of 4 and one group with 1 empty lane
 
 
 def test_one_lane_per_thread_matches_four(tmm, tmp_path):
@@ -42,7 +47,8 @@ def test_one_lane_per_thread_matches_four(tmm, tmp_path):
     subprocess.run([sys.executable, "-c", script], check=True, timeout=300)
     summary, histories, snapshots = pickle.load(open(tmp_path / "one.pkl", "rb"))
     pd.testing.assert_frame_equal(summary, four.summary, check_exact=True)
-    assert set(four.summary["status"]) == {"t_max"}
+    assert four.summary["status"].tolist() == ["t_max"] * 5 + ["ok", "ok"]
+    assert four.summary["laydown_far_m"].iloc[5:].notna().all()
     for k, hist in histories.items():
         pd.testing.assert_frame_equal(hist, four.histories[k], check_exact=True)
     for k, shapes in snapshots.items():

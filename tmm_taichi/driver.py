@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from miclic.outputs import BALANCE, HISTORY_COLUMNS, SUMMARY_KEYS, phi_column
+from miclic.outputs import BALANCE, ENERGY_TERMS, HISTORY_COLUMNS, SUMMARY_KEYS, phi_column
 from miclic.scenario import Scenario
 
 from . import layout as L
@@ -25,13 +25,21 @@ from .runtime import current_arch, get_kernel, init, lanes, note_compile, timer
 log = logging.getLogger(__name__)
 
 _OUT_COLUMNS = {
-    "range_m": L.O_RANGE, "flight_time_s": L.O_TFLIGHT, "peak_tension_N": L.O_PEAKT,
-    "peak_tension_time_s": L.O_PEAKT_T, "segments_at_burnout": L.O_SEG_BURN,
+    "range_m": L.O_RANGE, "flight_time_s": L.O_TFLIGHT, "rest_time_s": L.O_REST_T, "rocket_rest_x_m": L.O_REST_X,
+    "peak_tension_N": L.O_PEAKT, "peak_tension_time_s": L.O_PEAKT_T, "peak_tension_powered_N": L.O_PEAKT_POW,
+    "segments_at_burnout": L.O_SEG_BURN,
     "full_deployment_time_s": L.O_TFULL, "vy_at_full_deployment_mps": L.O_VY_FULL,
     "max_abs_aoa_powered_deg": L.O_AOA_MAX, "peak_tail_acceleration_mps2": L.O_TAILACC_MAX,
-    "peak_arrest_force_N": L.O_ARREST_MAX, "segments_deployed": L.O_NDEP, "energy_drift_rel": L.O_EDRIFT,
-    "end_time_s": L.O_TEND,
+    "peak_arrest_force_N": L.O_ARREST_MAX, "arrest_break_time_s": L.O_BREAK_T, "segments_deployed": L.O_NDEP,
+    "laydown_near_m": L.O_LAY_NEAR, "laydown_far_m": L.O_LAY_FAR, "laydown_straightness": L.O_LAY_STRAIGHT,
+    "laydown_max_height_m": L.O_LAY_HMAX,
+    **{key: L.O_LEDGER + j for j, key in enumerate(ENERGY_TERMS)},
+    "energy_drift_rel": L.O_EDRIFT, "end_time_s": L.O_TEND,
 }
+#: Outputs that only a flight has (NaN for the pinned validation chain).
+_FLIGHT_ONLY = ("max_abs_aoa_powered_deg", "peak_tail_acceleration_mps2", "peak_tension_powered_N", "rocket_rest_x_m",
+                "laydown_near_m", "laydown_far_m", "laydown_straightness", "laydown_max_height_m", *ENERGY_TERMS,
+                "energy_mechanical_change_J", "energy_residual_rel")
 
 
 @dataclass
@@ -104,25 +112,35 @@ def simulate(scenario: Scenario, history: bool = True, arch: str | None = None) 
 
 def _summary(scenarios, out: np.ndarray) -> pd.DataFrame:
     data = {"status": [L.STATUS_NAMES.get(int(s), "diverged") for s in out[:, L.O_STATUS]]}
-    # A diverged run's peaks and event values may hold the blow-up itself (1e130 N): keep only
-    # when and how far it got.
     diverged = np.array([s == "diverged" for s in data["status"]])
+    pinned = np.array([sc.kind == "pinned_chain" for sc in scenarios])
     for key, col in _OUT_COLUMNS.items():
         data[key] = out[:, col].copy()
-        if key not in ("end_time_s", "segments_deployed"):
-            data[key][diverged] = np.nan
-    data["burnout_time_s"] = [np.nan if sc.kind == "pinned_chain" else sc.thrust.burnout_time_s for sc in scenarios]
+    # the energy ledger (docs/MODEL.md 12): the change of E against the sum of its work terms
+    terms = np.stack([data[k] for k in ENERGY_TERMS], axis=1)
+    data["energy_mechanical_change_J"] = out[:, L.O_E_END] - out[:, L.O_E0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        data["energy_residual_rel"] = np.abs(data["energy_mechanical_change_J"] - terms.sum(axis=1)) / np.abs(terms).sum(axis=1)
+    data["burnout_time_s"] = np.array([np.nan if sc.kind == "pinned_chain" else sc.thrust.burnout_time_s for sc in scenarios])
+    # burnout quantities are NaN if the run ended before burnout (MODEL.md 11)
+    data["burnout_time_s"][np.isnan(data["segments_at_burnout"])] = np.nan
     data["max_abs_aoa_powered_deg"] = np.degrees(data["max_abs_aoa_powered_deg"])
-    pinned = np.array([sc.kind == "pinned_chain" for sc in scenarios])
-    for key in ("max_abs_aoa_powered_deg", "peak_tail_acceleration_mps2"):  # no rocket, no pull-out
+    never_full = np.isnan(data["full_deployment_time_s"])
+    data["peak_arrest_force_N"][never_full] = np.nan
+    # A diverged run's peaks and event values may hold the blow-up itself (1e130 N): keep only
+    # when and how far it got.
+    for key in data:
+        if key not in ("status", "end_time_s", "segments_deployed"):
+            data[key][diverged] = np.nan
+    for key in _FLIGHT_ONLY:  # no rocket, no pull-out, no lay-down
         data[key][pinned] = np.nan
+    broken = pd.array(out[:, L.O_BROKEN] != 0.0, dtype="boolean")
+    broken[diverged | pinned] = pd.NA
+    data["arrest_broken"] = broken
     for key in ("segments_at_burnout", "segments_deployed"):  # counts: nullable integers
         data[key] = pd.array(np.where(np.isnan(data[key]), -1, data[key]).astype(int)).astype("Int64")
         data[key][data[key] < 0] = pd.NA
     df = pd.DataFrame(data)
-    for key in SUMMARY_KEYS:
-        if key not in df:
-            df[key] = np.nan
     return df[list(SUMMARY_KEYS)]
 
 

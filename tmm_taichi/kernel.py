@@ -25,8 +25,9 @@ from . import lanes
 from .lanes import func_max_lane, func_set, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernel's vocabulary
 from .passes import func_pass_forward, func_pass_loads, func_pass_riccati, func_seg_energy
+from .rk4 import func_rk4_coeffs
 from .rocket import (func_base_point, func_is_bad, func_next_breakpoint, func_rocket_advance,
-                     func_rocket_pitch, func_rocket_solve, func_thrust_piece)
+                     func_rocket_pitch, func_rocket_solve, func_rocket_ymin, func_rope_tension, func_thrust_piece)
 
 PI = math.pi
 NAN = float("nan")
@@ -75,20 +76,22 @@ def func_snapshot(g, q, rows, n, which, slot, info_f: ti.template(), info_i: ti.
 
 @ti.func
 def func_balance(g, q, rows, n, m_rocket, j_rocket, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template()):
-    """Total momentum [px, py] kg m/s and energy J (kinetic + potential, y = 0 datum) of lane q's
-    rocket and deployed line, from the current stage state and its loads pass."""
+    """Total momentum [px, py] kg m/s, energy J (kinetic + potential, y = 0 datum) and kinetic
+    energy J of lane q's rocket and deployed line, from the current stage state and its loads pass."""
     b = g * lanes.LANES + q
     grav = info_f[b, G]
     l = info_f[b, LSEG]
     px = 0.0
     py = 0.0
     e = 0.0
+    pe = 0.0
     if info_i[b, KIND] == KIND_MICLIC:
         vx = roc[b, RVX]
         vy = roc[b, RVY]
         px = m_rocket * vx
         py = m_rocket * vy
-        e = 0.5 * m_rocket * (vx * vx + vy * vy) + 0.5 * j_rocket * roc[b, RQ] ** 2 + m_rocket * grav * roc[b, RY]
+        pe = m_rocket * grav * roc[b, RY]
+        e = 0.5 * m_rocket * (vx * vx + vy * vy) + 0.5 * j_rocket * roc[b, RQ] ** 2 + pe
     p = func_base_point(b, info_f, info_i, roc)
     for i in range(n):
         r = g * rows + i
@@ -100,8 +103,52 @@ def func_balance(g, q, rows, n, m_rocket, j_rocket, info_f: ti.template(), info_
         px += m * 0.5 * (p[2] + qvx)
         py += m * 0.5 * (p[3] + qvy)
         e += func_seg_energy(m, l, grav, scr[r][OM * lanes.LANES + q], p[2], p[3], p[1], qvx, qvy, qy)
+        pe += m * grav * 0.5 * (p[1] + qy)
         p = ti.Vector([qx, qy, qvx, qvy])
-    return ti.Vector([px, py, e])
+    return ti.Vector([px, py, e, e - pe])
+
+
+@ti.func
+def func_final_outputs(g, q, rows, n, m_rocket, j_rocket, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template(), out: ti.template()):
+    """Lane q's outputs from its final state (the stage state at s = 0 of its last round): the
+    energy at the end and the ledger's terms, the rocket's final x and the explosive section's
+    lay-down (docs/MODEL.md 11, 12). For a run that ended at the impact every point is taken back
+    to the impact time along its velocity, as range_m is interpolated inside the step."""
+    b = g * lanes.LANES + q
+    out[b, O_E_END] = func_balance(g, q, rows, n, m_rocket, j_rocket, info_f, info_i, seg, scr, roc)[2]
+    for j in ti.static(range(N_LEDGER)):
+        out[b, O_LEDGER + j] = ctl[b, CT_W + j]
+    back = 0.0
+    out[b, O_REST_X] = roc[b, RX]
+    if info_i[b, END_REST] == 0 and out[b, O_STATUS] == STATUS_OK:
+        back = ctl[b, CT_T] - out[b, O_TFLIGHT]
+        out[b, O_REST_X] = out[b, O_RANGE]
+    i0 = info_i[b, EXP_I0]
+    i1 = info_i[b, EXP_I1]
+    if info_i[b, KIND] == KIND_MICLIC and n > i1:
+        p = func_base_point(b, info_f, info_i, roc)  # the section's first point: B, or an output point
+        if i0 > 0:
+            r0 = g * rows + i0 - 1
+            p = ti.Vector([scr[r0][PX * lanes.LANES + q], scr[r0][PY * lanes.LANES + q],
+                           scr[r0][VX * lanes.LANES + q], scr[r0][VY * lanes.LANES + q]])
+        x0 = p[0] - back * p[2]
+        y0 = p[1] - back * p[3]
+        near = x0
+        far = x0
+        hmax = y0
+        xl = x0
+        yl = y0
+        for i in range(i0, i1 + 1):
+            r = g * rows + i
+            xl = scr[r][PX * lanes.LANES + q] - back * scr[r][VX * lanes.LANES + q]
+            yl = scr[r][PY * lanes.LANES + q] - back * scr[r][VY * lanes.LANES + q]
+            near = ti.min(near, xl)
+            far = ti.max(far, xl)
+            hmax = ti.max(hmax, yl)
+        out[b, O_LAY_NEAR] = near
+        out[b, O_LAY_FAR] = far
+        out[b, O_LAY_HMAX] = hmax
+        out[b, O_LAY_STRAIGHT] = ti.sqrt((xl - x0) ** 2 + (yl - y0) ** 2) / ((i1 - i0 + 1) * info_f[b, LSEG])
 
 
 @ti.func
@@ -128,7 +175,7 @@ def func_lane_start(g, q, rows, info_f: ti.template(), info_i: ti.template(), se
         roc[b, RVY] = info_f[b, V0] * ti.sin(th)
         roc[b, RTH] = th
     func_rocket_pitch(b, roc)
-    for j in ti.static(range(N_OUT)):
+    for j in range(N_OUT):
         out[b, j] = NAN
     out[b, O_STATUS] = STATUS_RUNNING
     out[b, O_PEAKT] = 0.0
@@ -139,6 +186,11 @@ def func_lane_start(g, q, rows, info_f: ti.template(), info_i: ti.template(), se
     out[b, O_SEGSTAGES] = 0.0
     if info_i[b, ARREST_ON] != 0:
         out[b, O_ARREST_MAX] = 0.0
+    out[b, O_PEAKT_POW] = 0.0
+    out[b, O_BROKEN] = 0.0
+    if kind == KIND_MICLIC:  # the launch state's energy: the rocket alone, at rest in pitch
+        out[b, O_E0] = 0.5 * info_f[b, M0] * info_f[b, V0] ** 2 + info_f[b, M0] * info_f[b, G] * roc[b, RY]
+        ctl[b, CT_YMIN0] = func_rocket_ymin(b, info_f, roc)
     wdenom = 1.0  # total weight x total length (energy normalisation)
     if kind == KIND_PINNED:
         out[b, O_EDRIFT] = 0.0
@@ -203,20 +255,37 @@ def func_stage_rocket(g, q, rows, s, info_f: ti.template(), info_i: ti.template(
     ctl[b, CT_AB] = rs[8]
     ctl[b, CT_AB + 1] = rs[9]
     ctl[b, CT_HROW] = -1.0
+    # the energy ledger: this stage's powers (the line's from the loads pass of this stage state)
+    # into the step's RK4 sums; the step's end adds h/6 of them (func_substep_end)
+    pw = ti.Vector([rs[11], rs[12], ctl[b, CT_PL], ctl[b, CT_PL + 1] + rs[13], ctl[b, CT_PL + 2] + rs[15],
+                    ctl[b, CT_PL + 3], rs[14]])
+    w = func_rk4_coeffs(s)[0]
+    for j in ti.static(range(N_LEDGER)):
+        if s == 0:
+            ctl[b, CT_WACC + j] = pw[j]
+        else:
+            ctl[b, CT_WACC + j] = ctl[b, CT_WACC + j] + w * pw[j]
+    if s == 3:  # the step end's mass properties, for the kinetic energy at rest
+        ctl[b, CT_MR] = rs[7]
+        ctl[b, CT_JR] = rs[10]
     if s == 0:
         tension = ti.sqrt(rs[3] * rs[3] + rs[4] * rs[4])
         if tension > out[b, O_PEAKT]:
             out[b, O_PEAKT] = tension
             out[b, O_PEAKT_T] = t
-        if rs[6] > 0.0 and ti.abs(rs[5]) > out[b, O_AOA_MAX]:
-            out[b, O_AOA_MAX] = ti.abs(rs[5])
-        if n == ntot and n > 0 and info_i[b, ARREST_ON] != 0:
+        if rs[6] > 0.0:
+            if ti.abs(rs[5]) > out[b, O_AOA_MAX]:
+                out[b, O_AOA_MAX] = ti.abs(rs[5])
+            if tension > out[b, O_PEAKT_POW]:
+                out[b, O_PEAKT_POW] = tension
+        if n == ntot and n > 0 and info_i[b, ARREST_ON] != 0 and ctl[b, CT_BROKEN] == 0.0:
             r = g * rows + n - 1
-            ax_ = -info_f[b, KA] * scr[r][PX * lanes.LANES + q] - info_f[b, CA] * scr[r][VX * lanes.LANES + q]
-            ay_ = -info_f[b, KA] * scr[r][PY * lanes.LANES + q] - info_f[b, CA] * scr[r][VY * lanes.LANES + q]
-            fa = ti.sqrt(ax_ * ax_ + ay_ * ay_)
+            d = ti.sqrt(scr[r][PX * lanes.LANES + q] ** 2 + scr[r][PY * lanes.LANES + q] ** 2)
+            fa = func_rope_tension(d - info_f[b, LSLACK], ctl[b, CT_SMAX], info_f[b, KA], info_f[b, EA])
             if fa > out[b, O_ARREST_MAX]:
                 out[b, O_ARREST_MAX] = fa
+        if ctl[b, CT_DONE] != 0.0:
+            func_final_outputs(g, q, rows, n, rs[7], rs[10], info_f, info_i, seg, scr, roc, ctl, out)
         if kind == KIND_MICLIC and t >= info_f[b, TBURN] - tol and func_is_bad(out[b, O_SEG_BURN]):
             out[b, O_SEG_BURN] = n
             if slot >= 0:
@@ -288,9 +357,10 @@ def func_stage_after(b, s, info_i: ti.template(), ctl: ti.template(), out: ti.te
 
 
 @ti.func
-def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template(), out: ti.template()):
+def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template(), out: ti.template()):
     """Lane q's (sub)step is integrated: its new state is the current stage state. Either go
-    back for a secant re-integration towards a deployment, or accept (deploy, check the end)."""
+    back for a secant re-integration towards a deployment, or accept (the ledger's step, the
+    rope's state, deploy, check the end)."""
     b = g * lanes.LANES + q
     kind = info_i[b, KIND]
     ntot = info_i[b, NTOT]
@@ -350,6 +420,19 @@ def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), s
         ctl[b, CT_T] = t
         ctl[b, CT_K] = k
         ctl[b, CT_GSTART] = gap
+        for j in ti.static(range(N_LEDGER)):
+            ctl[b, CT_W + j] = ctl[b, CT_W + j] + h / 6.0 * ctl[b, CT_WACC + j]
+        if kind == KIND_MICLIC and n == ntot and info_i[b, ARREST_ON] != 0 and ctl[b, CT_BROKEN] == 0.0:
+            # the rope's largest stretch and its break, from the accepted state (docs/MODEL.md 4)
+            stretch = ti.sqrt(fwx * fwx + fwy * fwy) - info_f[b, LSLACK]
+            smax = ti.max(ctl[b, CT_SMAX], stretch)
+            ctl[b, CT_SMAX] = smax
+            brk = info_f[b, BREAK]
+            if brk > 0.0 and func_rope_tension(stretch, smax, info_f[b, KA], info_f[b, EA]) > brk:
+                ctl[b, CT_BROKEN] = 1.0
+                out[b, O_BROKEN] = 1.0
+                out[b, O_BREAK_T] = t
+                ctl[b, CT_VALID] = 0.0  # the state's loads were computed with the rope intact
         if deploy != 0:
             # new segment at the tail, pointing from the tail to P, moving with the tail
             r = g * rows + n
@@ -361,6 +444,12 @@ def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), s
             scr[r][CS * lanes.LANES + q] = ti.cos(phi)
             scr[r][SN * lanes.LANES + q] = ti.sin(phi)
             ctl[b, CT_GSTART] = ti.sqrt((fwx + l * ti.cos(phi)) ** 2 + (fwy + l * ti.sin(phi)) ** 2) - l
+            # the pick-up term counts the energy the new segment brings: it moves with the tail
+            tvx = ctl[b, CT_FW + 5]
+            tvy = ctl[b, CT_FW + 6]
+            ms = seg[g * rows + n][SEG_MASS * lanes.LANES + q]
+            ctl[b, CT_W + LG_PICKUP] = ctl[b, CT_W + LG_PICKUP] + ms * (
+                0.5 * (tvx * tvx + tvy * tvy) + info_f[b, G] * (fwy + 0.5 * l * ti.sin(phi)))
             n += 1
             ctl[b, CT_N] = n
             ctl[b, CT_VALID] = 0.0
@@ -379,17 +468,35 @@ def func_substep_end(g, q, rows, info_f: ti.template(), info_i: ti.template(), s
         for j in ti.static(range(6)):
             if func_is_bad(roc[b, RX + j]) or ti.abs(roc[b, RX + j]) > LIMIT_POS:
                 bad = True
+        for j in ti.static(range(N_LEDGER)):
+            bad = bad or func_is_bad(ctl[b, CT_W + j])
         tmax = info_f[b, TMAX]
         max_iter = 5 * int(tmax / dt) + 10 * ntot + 1000
+        ymin = 0.0
+        if kind == KIND_MICLIC:
+            ymin = func_rocket_ymin(b, info_f, roc)
+        y0 = ctl[b, CT_YMIN0]
+        ctl[b, CT_YMIN0] = ymin
+        if kind == KIND_MICLIC and ctl[b, CT_IMPACTED] == 0.0 and t > info_f[b, TIMPACT] and ymin <= 0.0 and not bad:
+            # the impact: base or nose at the ground (docs/MODEL.md 5), located linearly in the step
+            frac = 0.0
+            if y0 > 0.0:
+                frac = y0 / (y0 - ymin)
+            out[b, O_TFLIGHT] = t_prev + frac * h
+            out[b, O_RANGE] = roc[b, RX0] + frac * (roc[b, RX] - roc[b, RX0])
+            ctl[b, CT_IMPACTED] = 1.0
+        at_rest = False  # end = rest: a grid point after the impact with the kinetic energy below rest_energy
+        if ctl[b, CT_IMPACTED] != 0.0 and info_i[b, END_REST] != 0 and ctl[b, CT_AT_GRID] != 0.0 and deploy == 0:
+            at_rest = func_balance(g, q, rows, n, ctl[b, CT_MR], ctl[b, CT_JR], info_f, info_i, seg, scr, roc)[3] < info_f[b, REST_E]
         if bad:
             out[b, O_STATUS] = STATUS_DIVERGED
             ctl[b, CT_DONE] = 1.0
-        elif kind == KIND_MICLIC and t > info_f[b, TIMPACT] and roc[b, RY] <= 0.0:
-            y0 = roc[b, RY0]
-            frac = y0 / (y0 - roc[b, RY])
+        elif ctl[b, CT_IMPACTED] != 0.0 and info_i[b, END_REST] == 0:
             out[b, O_STATUS] = STATUS_OK
-            out[b, O_TFLIGHT] = t_prev + frac * h
-            out[b, O_RANGE] = roc[b, RX0] + frac * (roc[b, RX] - roc[b, RX0])
+            ctl[b, CT_DONE] = 1.0
+        elif at_rest:
+            out[b, O_STATUS] = STATUS_OK
+            out[b, O_REST_T] = t
             ctl[b, CT_DONE] = 1.0
         elif t >= tmax - tol:
             out[b, O_STATUS] = STATUS_TMAX
@@ -451,7 +558,7 @@ def func_simulate_group(g, rows, info_f: ti.template(), info_i: ti.template(), s
         for q in range(lanes.LANES):
             b = g * lanes.LANES + q
             if ctl[b, CT_FIN] == 0.0 and ctl[b, CT_DONE] == 0.0:
-                func_substep_end(g, q, rows, info_f, info_i, scr, roc, ctl, out)
+                func_substep_end(g, q, rows, info_f, info_i, seg, scr, roc, ctl, out)
 
 
 def make_kernel(block_dim: int, pad: int, n_lanes: int):

@@ -10,13 +10,23 @@ column of one segment are one vector load, and one group's chains are one contig
 # info_f[b, :] -- float64 parameters of simulation b (SI units)
 # (the line's drag coefficients and the pick-up factor are folded into seg, per segment)
 (G, RHO, WIND, M0, MPROP, CEFF, J0, JB, XCG, DROCK, CD0, CD2, CLA, CMA, CMQ,
- LSEG, KG, CG, MU, VF, KA, CA, ELEV, V0, DT, TMAX, TIMPACT, TBURN, ITOTAL) = range(29)
-N_INFO_F = 29
+ LSEG, KG, CG, MU, VF, KA, ELEV, V0, DT, TMAX, TIMPACT, TBURN, ITOTAL,
+ LROCK,    # rocket length L_R (base to nose), m
+ T0,       # static pull-out force, N
+ EA,       # arrest rope: fraction of stored energy given back (e_a), 1
+ LSLACK,   # arrest rope slack length, m
+ BREAK,    # arrest rope break load, N (0: never)
+ REST_E,   # end = rest: kinetic energy at rest, J
+ ) = range(34)
+N_INFO_F = 34
 
 # info_i[b, :] -- int32 parameters
 (NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI,
- NROWS) = range(9)  # NROWS: segment rows per group in seg and scr (N_max + 1)
-N_INFO_I = 9
+ NROWS,    # segment rows per group in seg and scr (N_max + 1)
+ END_REST,  # 1: integration.end = "rest"
+ EXP_I0, EXP_I1,  # 0-based first and last segment of the explosive section
+ ) = range(12)
+N_INFO_I = 12
 KIND_MICLIC, KIND_PINNED, KIND_PAD = 0, 1, 2  # KIND_PAD: an empty lane filling the last group
 
 # seg[g, i, :, lane] -- per-segment constants of simulation b = g * LANES + lane (in the kernel one
@@ -63,17 +73,33 @@ N_ROC = 20
 (CT_T, CT_K, CT_AT_GRID, CT_LAST_HIST, CT_VALID, CT_MODE, CT_IT, CT_H, CT_HFULL,
  CT_TA, CT_GA, CT_TB, CT_GB, CT_GSTART, CT_DONE, CT_FIN, CT_SNAP_PENDING, CT_KP, CT_NITER, CT_N,
  CT_WDENOM, CT_HROW,
+ CT_SMAX,      # arrest rope: largest stretch so far, m
+ CT_BROKEN,    # arrest rope broken (1) or not (0)
+ CT_IMPACTED,  # the impact has happened (end = rest goes on)
+ CT_YMIN0,     # lower of the rocket base's and nose's heights at the step start, m
+ CT_MR, CT_JR,  # rocket mass kg and pitch inertia kg m^2 of the last stage-3 state (the step end)
  CT_KB,  # 5 columns: K_1 (xx, xy, yy) and b_1 (x, y) of the stage's backward sweep
- ) = range(23)
+ ) = range(29)
 CT_AB = CT_KB + 5  # 2 columns: a_B of the stage, m/s^2
-CT_FW = CT_AB + 2  # 5 columns: the forward sweep's [tail ax, tail ay, tail x, tail y, energy]
-N_CTL = CT_FW + 5
+CT_FW = CT_AB + 2  # 7 columns: the forward sweep's [tail ax, tail ay, tail x, tail y, energy, tail vx, tail vy]
+CT_PL = CT_FW + 7  # 4 columns: powers W of the line's loads of the last loads pass [aero, ground, pick-up, arrest]
+# The energy ledger (docs/MODEL.md section 12): N_LEDGER work terms, in miclic.outputs.ENERGY_TERMS order
+(LG_THRUST, LG_AERO_ROCKET, LG_AERO_LINE, LG_GROUND, LG_PICKUP, LG_ARREST, LG_MASS_LOSS) = range(7)
+N_LEDGER = 7
+CT_W = CT_PL + 4            # N_LEDGER columns: the terms at the start of the step, J
+CT_WACC = CT_W + N_LEDGER   # N_LEDGER columns: the step's RK4 sums of w_s * power_s, W
+N_CTL = CT_WACC + N_LEDGER
 
 # out[b, :] -- summary outputs (see miclic.outputs.SUMMARY); status codes below
 (O_STATUS, O_RANGE, O_TFLIGHT, O_PEAKT, O_PEAKT_T, O_SEG_BURN, O_TFULL, O_VY_FULL, O_AOA_MAX,
  O_TAILACC_MAX, O_ARREST_MAX, O_NDEP, O_EDRIFT, O_TEND, O_NHIST, O_NSTEPS, O_E0,
- O_SEGSTAGES) = range(18)  # segment-stage evaluations done (the benchmark's unit of work)
-N_OUT = 18
+ O_SEGSTAGES,  # segment-stage evaluations done (the benchmark's unit of work)
+ O_PEAKT_POW, O_BROKEN, O_BREAK_T, O_REST_T, O_REST_X,
+ O_LAY_NEAR, O_LAY_FAR, O_LAY_STRAIGHT, O_LAY_HMAX,
+ O_E_END,      # mechanical energy at the end, J (O_E0: at the start)
+ O_LEDGER,     # N_LEDGER columns: the ledger's terms at the end, J
+ ) = range(29)
+N_OUT = O_LEDGER + N_LEDGER
 STATUS_RUNNING, STATUS_OK, STATUS_TMAX, STATUS_DIVERGED = 0, 1, 2, 3
 STATUS_NAMES = {STATUS_OK: "ok", STATUS_TMAX: "t_max", STATUS_DIVERGED: "diverged", STATUS_RUNNING: "diverged"}
 

@@ -115,7 +115,9 @@ def pack(scenarios: list[Scenario], history_of: list[int], n_lanes: int) -> Pack
         f[L.CD0], f[L.CD2], f[L.CLA], f[L.CMA], f[L.CMQ] = a.cd0, a.cd2, a.cla, a.cma, a.cmq
         f[L.LSEG] = ln.segment_length
         f[L.KG], f[L.CG], f[L.MU], f[L.VF] = gr.stiffness, gr.damping, gr.friction, gr.friction_velocity
-        f[L.KA], f[L.CA] = sc.arrest.stiffness, 0.0
+        f[L.KA], f[L.EA], f[L.LSLACK], f[L.BREAK] = (sc.arrest.stiffness, sc.arrest.energy_return,
+                                                     sc.arrest.slack_length, sc.arrest.break_load)
+        f[L.LROCK], f[L.T0], f[L.REST_E] = r.length, sc.pullout.static_force, sc.integration.rest_energy
         f[L.ELEV], f[L.V0] = math.radians(sc.launch.elevation_deg), sc.launch.speed
         f[L.DT], f[L.TMAX], f[L.TIMPACT] = sc.integration.dt, sc.integration.t_max, sc.integration.impact_after
         f[L.TBURN], f[L.ITOTAL] = sc.thrust.burnout_time_s, sc.thrust.total_impulse_Ns
@@ -128,6 +130,8 @@ def pack(scenarios: list[Scenario], history_of: list[int], n_lanes: int) -> Pack
         i[L.HSLOT] = slot_of.get(b, -1)
         i[L.HEVERY] = sc.outputs.history_every
         i[L.NPHI] = len(sc.outputs.phi_segments)
+        i[L.END_REST] = int(sc.integration.end == "rest")
+        i[L.EXP_I0], i[L.EXP_I1] = (k - 1 for k in ln.explosive_segments)
         lam, dia = ln.segment_properties()
         seg[b // n_lanes, :, :, b % n_lanes] = _segment_constants(np.asarray(lam), np.asarray(dia), sc, rows)
         times, forces = np.asarray(sc.thrust.times_s), np.asarray(sc.thrust.thrust_N)

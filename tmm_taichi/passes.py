@@ -34,7 +34,7 @@ from . import lanes
 from .lanes import func_col, func_lanes, func_max_lane, func_min_lane, func_set, func_vabs, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
 from .rk4 import func_rk4_coeffs
-from .rocket import func_base_point
+from .rocket import func_base_point, func_pull_coef, func_rope_tension
 
 INV = {k: 1.0 / k for k in (6, 12, 20, 30, 42, 56, 72, 90, 110, 132)}  # reciprocals folded at compile time
 
@@ -50,24 +50,35 @@ def func_seg_energy(m, l, g, om, vxi, vyi, yi, vxo, vyo, yo):
 
 
 @ti.func
-def func_tail_load(g, q, rows, n, x, y, vx, vy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template()):
+def func_tail_load(g, q, rows, n, x, y, vx, vy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), ctl: ti.template()):
     """Add the point load on lane q's tail (output of segment n: x, y m, vx, vy m/s) to that
     segment's ground load: the pull-out resistance of the next segment while one is left, else
-    the arrest."""
+    the arresting rope (docs/MODEL.md 4). Writes the loads' powers (pick-up, arrest), W, to
+    ctl[b, CT_PL + 2], [b, CT_PL + 3]; with no segment out the rocket solve has the pick-up."""
     b = g * lanes.LANES + q
+    p_pick = 0.0
+    p_arrest = 0.0
     if n > 0:
         gx = 0.0
         gy = 0.0
         if n < info_i[b, NTOT]:
-            coef = -seg[g * rows + n][SEG_PULL * lanes.LANES + q] * ti.sqrt(vx * vx + vy * vy)
-            gx = coef * vx
-            gy = coef * vy
-        elif info_i[b, ARREST_ON] != 0:
-            gx = -info_f[b, KA] * x - info_f[b, CA] * vx
-            gy = -info_f[b, KA] * y - info_f[b, CA] * vy
+            coef = func_pull_coef(info_f[b, T0], info_f[b, VF], seg[g * rows + n][SEG_PULL * lanes.LANES + q],
+                                  ti.sqrt(vx * vx + vy * vy))
+            gx = -coef * vx
+            gy = -coef * vy
+            p_pick = gx * vx + gy * vy
+        elif info_i[b, ARREST_ON] != 0 and ctl[b, CT_BROKEN] == 0.0:
+            d = ti.sqrt(x * x + y * y)
+            tension = func_rope_tension(d - info_f[b, LSLACK], ctl[b, CT_SMAX], info_f[b, KA], info_f[b, EA])
+            if tension > 0.0:
+                gx = -tension * x / d
+                gy = -tension * y / d
+                p_arrest = gx * vx + gy * vy
         r = g * rows + n - 1
         scr[r][GX * lanes.LANES + q] = scr[r][GX * lanes.LANES + q] + gx
         scr[r][GY * lanes.LANES + q] = scr[r][GY * lanes.LANES + q] + gy
+    ctl[b, CT_PL + 2] = p_pick
+    ctl[b, CT_PL + 3] = p_arrest
 
 
 @ti.func
@@ -76,7 +87,9 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.temp
     CS/SN columns hold them), from the rocket base down the line: the output points (stored if
     keep_points: step-start states, read by the diagnostics), the centroid load (gravity + aero)
     and the point load at the output (ground; then the tail's pull-out or arrest). Writes each
-    lane's tail x, y m and (if want_energy) line energy J to ctl[b, CT_FW + 2 ...]."""
+    lane's tail x, y m, (if want_energy) line energy J and tail vx, vy m/s to ctl[b, CT_FW + 2 ...],
+    and the powers of the line's aerodynamic and ground loads, W, to ctl[b, CT_PL], [b, CT_PL + 1]
+    (the energy ledger, docs/MODEL.md 12)."""
     l = func_lanes(info_f, g, LSEG)
     wind = func_lanes(info_f, g, WIND)
     grav = func_lanes(info_f, g, G)
@@ -93,6 +106,8 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.temp
         vx[q] = p[2]
         vy[q] = p[3]
     energy = func_vfill(0.0)
+    p_aero = func_vfill(0.0)
+    p_ground = func_vfill(0.0)
     for i in range(nmax):
         act = nv > i
         r = g * rows + i
@@ -104,15 +119,19 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.temp
         ovx = vx - l * om * sn
         ovy = vy + l * om * c
         # cross-flow aerodynamics at the centroid, on the air-relative velocity
-        cvx = 0.5 * (vx + ovx) - wind
+        ccx = 0.5 * (vx + ovx)
+        cvx = ccx - wind
         cvy = 0.5 * (vy + ovy)
         # tangential and normal components (along (c, s) and n = (-s, c)); |v_n| is |vn|, no sqrt
         vt = cvx * c + cvy * sn
         vn = cvy * c - cvx * sn
         fn = func_col(seg, r, SEG_QN) * -1.0 * func_vabs(vn) * vn
         ft = func_col(seg, r, SEG_QT) * -1.0 * func_vabs(vt) * vt
-        func_set(scr, r, FX, ft * c - fn * sn)
-        func_set(scr, r, FY, ft * sn + fn * c - func_col(seg, r, SEG_WEIGHT))
+        fax = ft * c - fn * sn
+        fay = ft * sn + fn * c
+        func_set(scr, r, FX, fax)
+        func_set(scr, r, FY, fay - func_col(seg, r, SEG_WEIGHT))
+        p_aero = ti.select(act, p_aero + (fax * ccx + fay * cvy), p_aero)  # on the inertial centroid velocity
         gx = func_vfill(0.0)
         gy = func_vfill(0.0)
         # lowest output point of the lanes in contact range (ground off: +inf), one test per segment
@@ -124,6 +143,7 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.temp
                     nrm = ti.max(0.0, -info_f[b, KG] * oy[q] - info_f[b, CG] * ovy[q])
                     gy[q] = nrm
                     gx[q] = -info_f[b, MU] * nrm * ti.tanh(ovx[q] / info_f[b, VF])
+                    p_ground[q] = p_ground[q] + (gx[q] * ovx[q] + nrm * ovy[q])
         if keep_points:
             func_set(scr, r, PX, ox)
             func_set(scr, r, PY, oy)
@@ -138,11 +158,15 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.temp
         px, py = ti.select(act, ox, px), ti.select(act, oy, py)
         vx, vy = ti.select(act, ovx, vx), ti.select(act, ovy, vy)
     for q in ti.static(range(lanes.LANES)):  # p is now each lane's tail point
-        func_tail_load(g, q, rows, nv[q], px[q], py[q], vx[q], vy[q], info_f, info_i, seg, scr)
+        func_tail_load(g, q, rows, nv[q], px[q], py[q], vx[q], vy[q], info_f, info_i, seg, scr, ctl)
         b = g * lanes.LANES + q
         ctl[b, CT_FW + 2] = px[q]
         ctl[b, CT_FW + 3] = py[q]
         ctl[b, CT_FW + 4] = energy[q]
+        ctl[b, CT_FW + 5] = vx[q]
+        ctl[b, CT_FW + 6] = vy[q]
+        ctl[b, CT_PL + 0] = p_aero[q]
+        ctl[b, CT_PL + 1] = p_ground[q]
 
 
 @ti.func

@@ -75,12 +75,47 @@ def func_base_point(b, info_f: ti.template(), info_i: ti.template(), roc: ti.tem
 
 
 @ti.func
+def func_pull_coef(t0, vf, beta_lam, sp):
+    """Pull-out resistance F_pull = -coef v on a tail moving at speed sp m/s (docs/MODEL.md 4):
+    coef = T_0 tanh(sp/v_f)/sp + beta lambda sp, kg/s; T_0/v_f in the limit sp -> 0."""
+    coef = beta_lam * sp
+    if t0 > 0.0:
+        if sp > 1e-9 * vf:
+            coef += t0 * ti.tanh(sp / vf) / sp
+        else:
+            coef += t0 / vf
+    return coef
+
+
+@ti.func
+def func_rope_tension(s, smax, ka, ea):
+    """Tension of the hysteretic arresting rope at stretch s m with the largest stretch so far
+    smax m (docs/MODEL.md 4): loading k_a s, unloading along k_u = k_a / e_a, never pushing, N."""
+    tension = 0.0
+    if s >= smax:
+        tension = ti.max(ka * s, 0.0)
+    elif s > smax * (1.0 - ea):
+        tension = ka * smax - ka / ea * (smax - s)
+    return tension
+
+
+@ti.func
+def func_rocket_ymin(b, info_f: ti.template(), roc: ti.template()):
+    """The lower of the heights of the rocket's base and nose in the current stage state, m."""
+    xcg = info_f[b, XCG]
+    return ti.min(roc[b, RY] - xcg * roc[b, RSN], roc[b, RY] + (info_f[b, LROCK] - xcg) * roc[b, RSN])
+
+
+@ti.func
 def func_rocket_solve(b, n, tau, kp, kb, pull1, info_f: ti.template(), info_i: ti.template(), thr: ti.template(), roc: ti.template()):
     """Rocket loads and the 3x3 solve for (a_R, qdot) given f_1 = K_1 a_B + b_1 (docs/MODEL.md 2, 6);
-    kb = [Kxx, Kxy, Kyy, bx, by]; pull1: the first segment's SEG_PULL, kg/m.
+    kb = [Kxx, Kxy, Kyy, bx, by]; pull1: the first segment's SEG_PULL, kg/m. The ground acts at
+    the base and the nose.
 
-    Returns [ax, ay, qdot, f1x, f1y, aoa rad, thrust N, mass kg, a_Bx, a_By, pitch inertia kg m^2]."""
-    res = ti.Vector([0.0, 0.0, 0.0, kb[3], kb[4], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    Returns [ax, ay, qdot, f1x, f1y, aoa rad, thrust N, mass kg, a_Bx, a_By, pitch inertia kg m^2,
+    and the powers W of the ledger's rocket terms: thrust, aerodynamics, ground (base + nose),
+    mass loss, pull-out on the base (n = 0)]."""
+    res = ti.Vector([0.0, 0.0, 0.0, kb[3], kb[4], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     if info_i[b, KIND] == KIND_MICLIC:
         tf = func_thrust_eval(thr, b, info_i[b, NPTS], kp, info_f[b, ITOTAL], tau)
         thrust = tf[0]
@@ -94,33 +129,59 @@ def func_rocket_solve(b, n, tau, kp, kb, pull1, info_f: ti.template(), info_i: t
         uy = roc[b, RSN]
         nx = -uy
         ny = ux
-        vax = roc[b, RVX] - info_f[b, WIND]
-        vay = roc[b, RVY]
+        vx = roc[b, RVX]
+        vy = roc[b, RVY]
+        vax = vx - info_f[b, WIND]
+        vay = vy
         speed = ti.sqrt(vax * vax + vay * vay)
+        grav = m * info_f[b, G]
         fx = thrust * ux
-        fy = thrust * uy - m * info_f[b, G]
+        fy = thrust * uy - grav
         mom = 0.0
         aoa = 0.0
+        p_aero = 0.0
         if speed > 1e-6:
             aoa = func_wrap_pi(th - ti.atan2(vay, vax))
             dr = info_f[b, DROCK]
             qs = 0.5 * info_f[b, RHO] * speed * speed * 0.25 * PI * dr * dr
             drag = qs * (info_f[b, CD0] + info_f[b, CD2] * aoa * aoa) / speed
             lift = qs * info_f[b, CLA] * aoa / speed
-            fx += -drag * vax - lift * vay
-            fy += -drag * vay + lift * vax
+            ax_ = -drag * vax - lift * vay
+            ay_ = -drag * vay + lift * vax
+            fx += ax_
+            fy += ay_
             mom = qs * dr * (info_f[b, CMA] * aoa + info_f[b, CMQ] * q * dr / (2.0 * speed))
+            p_aero = ax_ * vx + ay_ * vy + mom * q
+        # ground contact at the base (d = -x_cg along u from the centre of mass) and the nose
+        p_ground = 0.0
+        if info_i[b, GROUND_ON] != 0:
+            for j in ti.static(range(2)):
+                d = -xcg
+                if j == 1:
+                    d = info_f[b, LROCK] - xcg
+                py = roc[b, RY] + d * uy
+                if py < 0.0:
+                    pvx = vx - d * q * uy
+                    pvy = vy + d * q * ux
+                    nrm = ti.max(0.0, -info_f[b, KG] * py - info_f[b, CG] * pvy)
+                    fr = -info_f[b, MU] * nrm * ti.tanh(pvx / info_f[b, VF])
+                    fx += fr
+                    fy += nrm
+                    mom += d * (ux * nrm - uy * fr)
+                    p_ground += fr * pvx + nrm * pvy
         kxx = kb[0]
         kxy = kb[1]
         kyy = kb[2]
         b1x = kb[3]
         b1y = kb[4]
+        p_pick = 0.0
         if n == 0:  # no line yet: the pull-out force acts on the base itself (f_1 = -F_pull)
-            bvx = roc[b, RVX] + xcg * q * uy
-            bvy = roc[b, RVY] - xcg * q * ux
-            coef = pull1 * ti.sqrt(bvx * bvx + bvy * bvy)
+            bvx = vx + xcg * q * uy
+            bvy = vy - xcg * q * ux
+            coef = func_pull_coef(info_f[b, T0], info_f[b, VF], pull1, ti.sqrt(bvx * bvx + bvy * bvy))
             b1x = coef * bvx
             b1y = coef * bvy
+            p_pick = -(b1x * bvx + b1y * bvy)
         # centripetal part of a_B: x_cg q^2 u; unknown part: a_R - x_cg qdot n_R
         cx = xcg * q * q * ux
         cy = xcg * q * q * uy
@@ -148,8 +209,13 @@ def func_rocket_solve(b, n, tau, kp, kb, pull1, info_f: ti.template(), info_i: t
         qd = (c13 * r1 + c23 * r2 + c33 * r3) * inv_det
         abx = ax - xcg * qd * nx + cx
         aby = ay - xcg * qd * ny + cy
+        # mass loss: mdot = -F/c_eff (< 0), Jdot = (J_b - J0)/m_prop * (F/c_eff)
+        burn = thrust / info_f[b, CEFF]
+        p_mass = -burn * (0.5 * (vx * vx + vy * vy) + info_f[b, G] * roc[b, RY]) \
+            + 0.5 * (info_f[b, JB] - info_f[b, J0]) / info_f[b, MPROP] * burn * q * q
         res = ti.Vector([ax, ay, qd, kxx * abx + kxy * aby + b1x, kxy * abx + kyy * aby + b1y,
-                         aoa, thrust, m, abx, aby, jr])
+                         aoa, thrust, m, abx, aby, jr,
+                         thrust * (ux * vx + uy * vy), p_aero, p_ground, p_mass, p_pick])
     return res
 
 
