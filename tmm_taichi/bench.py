@@ -1,4 +1,5 @@
-"""Throughput of the TMM kernel on paper_2019 case 1 (the figures `miclic bench` prints).
+"""Throughput of the TMM kernel on paper_2019 case 1 to impact, or to rest with end = "rest" (the
+figures `miclic bench` prints).
 
 Per batch size: simulations per second, ns per segment-stage (one evaluation of one segment in
 one RK4 stage, per core: wall time x cores / segment-stages), and the kernel's compile time.
@@ -27,11 +28,12 @@ def measure_compile(arch: str) -> float:
     return first - (runtime.timer() - t0)
 
 
-def bench(batches=(1, 64, 512), arch: str = "cpu", case: int = 1, repeat: int = 1, threads: int | None = None):
+def bench(batches=(1, 64, 512), arch: str = "cpu", case: int = 1, repeat: int = 1, threads: int | None = None,
+          end: str = "impact"):
     """Yield one record per batch size (best of `repeat` launches); threads: CPU threads (all cores)."""
     runtime.init(arch, offline_cache=False, cpu_threads=threads)
     compile_s = measure_compile(arch)
-    sc = miclic.load_scenario("paper_2019", {"thrust.case": case})
+    sc = miclic.load_scenario("paper_2019", {"thrust.case": case, "integration.end": end})
     cores = runtime.cpu_threads() if arch == "cpu" else 1
     for nb in batches:
         best = None
@@ -41,6 +43,7 @@ def bench(batches=(1, 64, 512), arch: str = "cpu", case: int = 1, repeat: int = 
                 best = res
         yield {
             "batch": nb,
+            "end": end,
             "sims_per_s": round(nb / best.wall_s, 2),
             "ns_per_segment_stage": round(best.wall_s * cores / best.segment_stages * 1e9, 2),
             "compile_s": round(compile_s, 2),
@@ -53,7 +56,7 @@ def bench(batches=(1, 64, 512), arch: str = "cpu", case: int = 1, repeat: int = 
         }
 
 
-def main(batches=(1, 64, 512), arch="cpu", case=1, repeat=1, threads=None) -> int:
-    for record in bench(batches, arch, case, repeat, threads):
+def main(batches=(1, 64, 512), arch="cpu", case=1, repeat=1, threads=None, end="impact") -> int:
+    for record in bench(batches, arch, case, repeat, threads, end):
         print(json.dumps(record), flush=True)
     return 0

@@ -7,6 +7,8 @@ def add_arguments(p):
     p.add_argument("--case", type=int, default=1, choices=[1, 2, 3, 4], help="paper thrust case (default 1)")
     p.add_argument("--repeat", type=int, default=1, help="launches per batch size; the best is reported")
     p.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
+    p.add_argument("--end", default="impact", choices=["impact", "rest"],
+                   help="integration.end of the workload (default impact: comparable with earlier figures)")
 
 
 def main(args) -> int:
@@ -20,4 +22,4 @@ def main(args) -> int:
         from miclic.errors import ScenarioError
 
         raise ScenarioError(f"--threads = {args.threads} is invalid: must be >= 1")
-    return bench_main(args.batch, args.arch, args.case, args.repeat, args.threads)
+    return bench_main(args.batch, args.arch, args.case, args.repeat, args.threads, args.end)

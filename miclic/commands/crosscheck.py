@@ -24,14 +24,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = (
         "cases: chain_<N> (validation chain; TMM vs Kane and vs Exudyn), paper_case<k> (paper_2019 thrust\n"
-        "case k = 1..4; TMM vs Exudyn), paper_case<k>_short (the line shortened to 20 m + 10 m)\n\n"
+        "case k = 1..4), baseline_case<k> (baseline, beta = 0.5); full flights to the impact, TMM vs Exudyn;\n"
+        "a _short suffix shortens the line to 20 m + 10 m\n\n"
         "examples:\n"
-        "  miclic crosscheck                          # chain_10, chain_100, paper_case1..4\n"
-        "  miclic crosscheck --quick                  # chain_10 and paper_case1_short (about a minute)\n"
+        "  miclic crosscheck                          # chain_10, chain_100, paper_case1..4, baseline_case1\n"
+        "  miclic crosscheck --quick                  # chain_10 and baseline_case1 (a few minutes)\n"
         "  miclic crosscheck --cases chain_10,paper_case2\n"
-        "  miclic crosscheck --timing --write-docs    # everything, into docs/CROSSCHECK.md\n"
-        "tolerances: TMM vs Kane 1e-8 rad, TMM vs Exudyn 1e-5 rad (chain); range and flight time 0.5 %,\n"
-        "peak tension 2 %, segments at burnout 1, full deployment time 0.5 %, max |AoA| 2 % or 0.1 deg")
+        "  miclic crosscheck --timing --step-study --write-docs   # everything, into docs/CROSSCHECK.md\n"
+        "tolerances: each from the measured TMM-Exudyn agreement times a margin of at most 5\n"
+        "(sweeps/crosscheck/tolerances.py, listed in docs/CROSSCHECK.md); every summary output, ledger term\n"
+        "and the tension, rocket and tail histories are compared; exit status 1 if any row fails")
     parser.add_argument("--cases", default=None, metavar="LIST",
                         help="comma-separated case names (default: chain_10,chain_100,paper_case1..4)")
     parser.add_argument("--quick", action="store_true", help="only chain_10 and paper_case1_short")
@@ -51,6 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="simulated time per timing run in s (default 0.2, i.e. 200 steps of 1e-3 s)")
     parser.add_argument("--batch", type=int, default=64, help="TMM batch size for --timing (default 64)")
     parser.add_argument("--arch", default=None, help="Taichi arch for TMM: cpu or cuda (default cpu)")
+    parser.add_argument("--step-study", action="store_true",
+                        help="also run Exudyn at half its step on the flight cases: the reference's own step error")
     parser.add_argument("--write-docs", action="store_true",
                         help="write docs/CROSSCHECK.md and docs/figures/crosscheck_*.png (run from the repository root)")
 
@@ -92,12 +96,18 @@ def main(args) -> int:
               ", ".join(f"{k} {v:.2f}" for k, v in cc.fitted_slopes(timing_df).items()))
         if args.write_docs:
             timing_df.to_csv(FIG_DIR / "crosscheck_timing.csv", index=False)
+    step_study = _step_study(runs, cc) if args.step_study else None
+    if step_study is not None:
+        step_study.to_csv(args.out / "reference_step_study.csv", index=False)
+        print(cc.to_markdown(step_study))
     if args.write_docs:
-        command = "miclic crosscheck" + (" --timing" if args.timing else "") + " --write-docs"
+        command = ("miclic crosscheck" + (" --timing" if args.timing else "") + (" --step-study" if args.step_study else "")
+                   + " --write-docs")
         if args.cases or args.quick:
             command += " --quick" if args.quick else f" --cases {args.cases}"
         DOCS.parent.mkdir(parents=True, exist_ok=True)
-        DOCS.write_text(cc.crosscheck_markdown(table, runs, timing_df, figures, command) + "\n", encoding="utf-8")
+        DOCS.write_text(cc.crosscheck_markdown(table, runs, timing_df, figures, command, step_study) + "\n",
+                        encoding="utf-8")
         print(f"wrote {DOCS}")
     n_fail = int((~table.passed).sum())
     print(f"{len(table)} rows, {n_fail} failed; table: {paths['csv']}, {paths['md']}", file=sys.stderr)
@@ -111,3 +121,22 @@ def _chain100_histories(runs, cc):
     log.info("chain_100 not among the cases: running it for the phi plot")
     cr = cc.run_cases([cc.chain_case(100)])[0]
     return {name: r.history for name, r in cr.runs.items()}
+
+
+def _step_study(runs, cc):
+    """Exudyn at its cross-check step against half that step, per flight case: the reference's
+    own step error in each quantity's measure (rows: case, quantity, measure, tolerance)."""
+    rows = []
+    for cr in runs:
+        if cr.case.is_chain or "exudyn" not in cr.runs:
+            continue
+        full = cr.runs["exudyn"]
+        print(f"  step study: {cr.case.name} with Exudyn at {full.dt / 2:g} s", file=sys.stderr)
+        half = cc.run_exudyn(cr.case.scenario, history=False, dt=full.dt / 2)
+        for row in cc.compare_flight_summaries(cr.case.name, full.summary, half.summary, f"exudyn dt/2 = {half.dt:g} s"):
+            rows.append({"case": row["case"], "quantity": row["quantity"], f"exudyn dt = {full.dt:g} s": row["tmm"],
+                         "exudyn dt/2": row["reference_value"], "measure": row["measure"],
+                         "cross-check tolerance": row["tolerance"]})
+    import pandas as pd
+
+    return pd.DataFrame(rows)

@@ -95,6 +95,12 @@ def summary(res) -> list[str]:
     lines.append(f"- **Best case**: by the paper's criterion (earliest full deployment) ours is case "
                  f"{_g(m.get('best_case_by_criterion'), 0)}, the paper's is case {paper.BEST_CASE}; by range ours is "
                  f"case {_g(m.get('best_case_by_range'), 0)}.")
+    pick = [res.flights.summaries[k].get("energy_pickup_J", math.nan) for k in sorted(res.flights.summaries)]
+    motor = [res.flights.summaries[k].get("energy_thrust_J", math.nan) for k in sorted(res.flights.summaries)]
+    lines.append(f"- **paper_2019's pick-up creates energy**: its beta = 0.25 is below the loss-free 1/2 (docs/MODEL.md "
+                 f"section 4); the energy ledger's pick-up term is {', '.join(f'{v / 1e3:+.0f}' for v in pick)} kJ in "
+                 f"cases 1-4, against {', '.join(f'{v / 1e3:.0f}' for v in motor)} kJ of motor work. Every number on "
+                 "this page rests on that pick-up; the shipped `baseline` (beta = 0.5) is the physically consistent one.")
     lines.append(f"- **Closest inputs found** ({res.sensitivity.runs} sensitivity runs): "
                  + ", ".join(f"`{k}` = {v:.3g}" for k, v in S.full_values(best, res.sensitivity.params).items())
                  + f" bring the normalised distance to the paper from {base_d:.2f} to {best['distance']:.2f} "
@@ -232,7 +238,7 @@ def figures(res) -> list[str]:
               + ", ".join(f"{_kn(v)}" for v in _per_case(m, "coast_tension_N").values())
               + " (cases 1-4): once the motor stops, the line already in the air (about 700 kg against a 45 kg "
               "rocket) flies on with its own momentum and hardly pulls on the rocket. The rise after full deployment "
-              "is the elastic arrest (docs/MODEL.md section 4) stopping the line.", ""]
+              "is the arresting rope (docs/MODEL.md section 4, tension-only and hysteretic) stopping the line.", ""]
     # Fig. 7
     fl_rows = []
     for k, h in fl.histories.items():
@@ -271,8 +277,8 @@ def figures(res) -> list[str]:
                          f"{_g(m.get(f'full_deployment_time_s_c{k}'))} s")
     lines += ["### Fig. 9: velocity components, cases 2 and 4", "", _img(res, "fig9_velocity", "Fig. 9"), "",
               "**Paper:** with its high initial thrust, case 4 pulls the line out in a shorter time than case 2.", "",
-              f"**Ours:** {'; '.join(vrows)}. After full deployment the elastic arrest stops the line and pulls "
-              "the rocket back (vx falls, then turns negative): a model choice of ours, not in the paper.", ""]
+              f"**Ours:** {'; '.join(vrows)}. After full deployment the arresting rope stops the line and its "
+              "recoil pulls the rocket back (vx falls): the model's rope (docs/MODEL.md section 4), not in the paper.", ""]
     # Fig. 10
     jumps = {k: M.tail_acceleration_jump(fl.histories[k]) for k in (2, 4) if k in fl.histories}
     j2 = jumps.get(2, (math.nan, math.nan))
@@ -574,8 +580,8 @@ def discussion(res) -> list[str]:
         txt += (f" By range ours orders the cases {_ord_text(rk, '>')}: the regressive motor gets the line out first "
                 f"but its rocket lands {'shortest' if rk[-1] == 4 else 'at position ' + str(rk.index(4) + 1)}. Our "
                 f"ranges are shaped by the arrest: the rockets are at x = {np.nanmin(xs_full):.0f}-{np.nanmax(xs_full):.0f} m "
-                f"at full deployment and land at {np.nanmin(ranges):.0f}-{np.nanmax(ranges):.0f} m, pulled back by the "
-                "elastic arresting link (docs/MODEL.md section 4), which the paper does not describe. The paper reports no "
+                f"at full deployment and land at {np.nanmin(ranges):.0f}-{np.nanmax(ranges):.0f} m, held back by the "
+                "arresting rope (docs/MODEL.md section 4), which the paper does not describe. The paper reports no "
                 "ranges, so this cannot be compared; it is why the criterion is stated with the result.")
     lines += [txt, ""]
 
@@ -608,7 +614,7 @@ def discussion(res) -> list[str]:
               "which of them set the reported numbers.",
               "- *Other choices* the paper does not state: a new segment leaves the box moving with the tail (no "
               "pick-up impulse, docs/MODEL.md section 4), no launcher rail, a constant centre of mass, penalty ground "
-              "contact (it acts on the line near the box; not varied here) and an elastic arrest that acts only "
+              "contact (it acts on the line near the box; not varied here) and an arresting rope that acts only "
               "after full deployment, so not on the reported numbers (but on the range).", ""]
     return lines
 

@@ -103,7 +103,7 @@ def chain_angles(n: int = 100, t_max: float = 2.0, references=("kane", "exudyn")
         if name == "tmm":
             continue
         for k in ks:
-            d, _ = cc.max_history_difference(runs["tmm"].history, r.history, f"phi_{k}")
+            d, _, _ = cc.max_history_difference(runs["tmm"].history, r.history, f"phi_{k}")
             diffs[(name, f"phi_{k}")] = d
     return Chain(n, t_max, {k: r.history for k, r in runs.items()}, {k: r.wall_time_s for k, r in runs.items()},
                  {k: r.dt for k, r in runs.items()}, diffs, skipped, ks)
