@@ -27,17 +27,42 @@ def test_single_pinned_rod_at_release(tmm, length):
     assert t1["phi_1"] == pytest.approx(0.5 * alpha * t1["t"] ** 2, rel=1e-5)
 
 
+def _chain_energy_numpy(phi: np.ndarray, dt: float, m: float = 1.0, l: float = 1.0) -> np.ndarray:
+    """Energy J of a pinned chain of uniform rods from its absolute angles alone (samples x rods,
+    every step): rates by the 5-point central difference (error ~ dt^4), centroid velocities by
+    the chain's kinematics. Shares no code with the kernel."""
+    rate = (-phi[4:] + 8.0 * phi[3:-1] - 8.0 * phi[1:-3] + phi[:-4]) / (12.0 * dt)
+    phi = phi[2:-2]
+    c, s = np.cos(phi), np.sin(phi)
+    vjx = np.cumsum(-l * rate * s, axis=1) - (-l * rate * s)  # joint velocities at each rod's input
+    vjy = np.cumsum(l * rate * c, axis=1) - (l * rate * c)
+    vcx, vcy = vjx - 0.5 * l * rate * s, vjy + 0.5 * l * rate * c
+    yc = np.cumsum(l * s, axis=1) - 0.5 * l * s
+    return np.sum(0.5 * m * (vcx**2 + vcy**2) + m * l * l / 24.0 * rate**2 + m * G * yc, axis=1)
+
+
 @pytest.mark.parametrize("n", [10, 100])
 def test_validation_chain_conserves_energy(tmm, n):
     """No aero, ground or pull: total energy is conserved to RK4 accuracy over 2 s at dt = 1e-3."""
     res = tmm.simulate(chain(n, **{"outputs.phi_segments": [1]}))
     assert res.summary["status"] == "t_max" and res.summary["end_time_s"] == pytest.approx(2.0)
     assert res.summary["energy_drift_rel"] < 1e-9
-    # the independent balance columns tell the same story
-    e = res.history["energy_J"].to_numpy()
-    scale = n * 1.0 * G * n * 1.0  # total weight x total length
-    assert np.max(np.abs(e - e[0])) / scale < 1e-9
     assert res.history["phi_1"].iloc[-1] < -0.5  # and it did swing
+
+
+def test_chain_energy_recomputed_in_numpy_is_conserved(tmm):
+    """The same balance, independent of the kernel's energy code: the energy recomputed in NumPy
+    from the history's angles (every step) stays within 5e-8 of the start (measured 1.8e-8, the
+    difference stencil's error where the free end whips; the kernel's own drift is 1e-9), and
+    matches the kernel's energy_J to the same bound."""
+    n = 10
+    res = tmm.simulate(chain(n, **{"outputs.history_every": 1}))
+    h = res.history
+    phi = h[[f"phi_{k}" for k in range(1, n + 1)]].to_numpy()
+    e = _chain_energy_numpy(phi, 1e-3)
+    scale = n * 1.0 * G * n * 1.0  # total weight x total length
+    assert np.max(np.abs(e - e[0])) / scale < 5e-8
+    np.testing.assert_allclose(e, h["energy_J"].to_numpy()[2:-2], rtol=0, atol=5e-8 * scale)
 
 
 def _final_angles(tmm, dt, n=10, t_end=1.0):
