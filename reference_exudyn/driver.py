@@ -1,13 +1,16 @@
 """Time loop of the Exudyn reference: chunks between thrust breakpoints, located deployment events.
 
 The generalized-alpha solver runs from one stop to the next (`ExudynModel.mbs`, fixed step
-`dt`). A post-step user function looks at every accepted state: it records the outputs of
-docs/MODEL.md section 11 (`recorder.Recorder`), stops the solver when the tail is l_s from P
-(deployment) or the rocket hits the ground. A deployment is then located inside the step by
-three secant iterations on |r_tail - P| = l_s, each integrating one step from the saved start
-of the step; the segment is added there (input at the tail, pointing to P, moving with the tail),
-the system is re-assembled and the rest of the step is integrated, so the time grid is kept.
-Thrust breakpoints are chunk ends, so they are step boundaries.
+`dt`). A post-step user function looks at every accepted state: it closes the step in the energy
+ledger (`ledger.Ledger`), updates the arresting rope's s_max and checks its break, records the
+outputs of docs/MODEL.md section 11 (`recorder.Recorder`), and stops the solver when the tail is
+l_s from P (deployment), the rope breaks, the rocket's base or nose reaches the ground (impact,
+with end = "impact") or the line lies still after the impact (end = "rest"). A deployment is
+then located inside the step by three secant iterations on |r_tail - P| = l_s, each integrating
+one step from the saved start of the step; the segment is added there (input at the tail,
+pointing to P, moving with the tail), the system is re-assembled and the rest of the step is
+integrated, so the time grid is kept. Thrust breakpoints are chunk ends, so they are step
+boundaries. After a break the solver restarts from the same state with the rope gone.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import numpy as np
 
 import miclic
 
+from .ledger import Ledger, kinetic_energy, mechanical_energy
 from .model import ExudynModel
 from .recorder import Recorder
 from .settings import ExudynSettings, simulation_settings
@@ -34,11 +38,13 @@ class SolverFailed(RuntimeError):
 
 
 class Driver:
-    def __init__(self, scenario: miclic.Scenario, settings: ExudynSettings, history: bool):
+    def __init__(self, scenario: miclic.Scenario, settings: ExudynSettings, history: bool, rocket_start=None):
         self.sc = scenario
         self.settings = settings
         self.dt = settings.step(scenario.kind)
-        self.model = ExudynModel(scenario)
+        self.model = ExudynModel(scenario, rocket_start)
+        self.ledger = Ledger() if scenario.kind == "miclic" else None
+        self.final = None  # (t, X, V) of the last accepted state
         self.rec = Recorder(scenario, self.model, history)
         self.event = None
         self.recording = True
@@ -76,6 +82,7 @@ class Driver:
             ss.timeIntegration.numberOfSteps = max(1, nsteps)
             ss.timeIntegration.minimumStepSize = min(1e-8, (t1 - t0) / nsteps * 1e-3)
             start_state = mbs.systemData.GetSystemState(exu.ConfigurationType.Initial)
+            start_books = self._books()
             try:
                 ok = self.solver.SolveSystem(mbs, ss)
             except Exception as exc:  # Exudyn raises on linear-solver failures
@@ -88,8 +95,21 @@ class Driver:
             self.stats["retries"] += 1
             log.warning("generalized-alpha failed from t = %.6f s at spectral radius %.2f (%s)", t0, rho, err or "Newton")
             mbs.systemData.SetSystemState(start_state, exu.ConfigurationType.Initial)
+            self._restore_books(start_books)
             self.event = None
         raise SolverFailed(f"generalized-alpha failed from t = {t0:.6f} s: {err}")
+
+    def _books(self):
+        """What a retried chunk must restore: the ledger and the rope's history."""
+        m = self.model
+        return (self.ledger.snapshot() if self.ledger else None, (m.rope.s_max, m.rope.broken, m.rope.break_time))
+
+    def _restore_books(self, books):
+        led, rope = books
+        if self.ledger:
+            self.ledger.restore(led)
+        m = self.model
+        m.rope.s_max, m.rope.broken, m.rope.break_time = rope
 
     def _current_to_initial(self):
         sd = self.model.mbs.systemData
@@ -98,10 +118,11 @@ class Driver:
     def _post_step(self, mbs, t):
         if not self.recording:
             return True
-        X, V, A = self.model.coords()
+        m = self.model
+        X, V, A = m.coords()
         fresh = self.prev is None or t > self.prev[0] + _EPS_T
-        if fresh and self.prev is not None and self.sc.kind == "miclic" and self.model.n < self.model.p.n_total:
-            if self.rec.tail_distance(X) >= self.model.p.ls:
+        if fresh and self.prev is not None and self.sc.kind == "miclic" and m.n < m.p.n_total:
+            if self.rec.tail_distance(X) >= m.p.ls:
                 self.event = ("deploy", t)
                 return False
         if not np.all(np.isfinite(X)) or not np.all(np.isfinite(V)):
@@ -109,19 +130,49 @@ class Driver:
             return False
         first, self.first_post = self.first_post, False
         if not fresh and first and self.prev is not None and abs(t - self.prev[0]) <= _EPS_T:
-            # the start of a chunk at a thrust breakpoint: the same state with the loads after the
-            # breakpoint (right limit), as a solver that samples after its step would see it
-            self.rec.record(t, X, V, A, replace=True)
+            # the start of a chunk at a thrust breakpoint (or after a rope break): the same state with
+            # the loads after it (right limit), as a solver that samples after its step would see it
+            self.rec.record(t, X, V, A, replace=True, arrest_T=self._rope_update(t, X))
+            if self.ledger:
+                self.ledger.restart(t, m.powers(t, X, V))
             return True
-        if fresh:
-            if self.prev is not None:
-                self.n_steps += 1
-            self.rec.record(t, X, V, A)
-            self.prev = (t, mbs.systemData.GetSystemState(exu.ConfigurationType.Current))
-            if self.rec.impact is not None:
+        if not fresh:
+            return True
+        if self.prev is not None:
+            self.n_steps += 1
+        if self.ledger:
+            P = m.powers(t, X, V)  # the loads of the step that ends here (rope history of its start)
+            if first:  # the first state of a solve: t = 0 or a located deployment
+                self.ledger.restart(t, P)
+                if self.prev is None:
+                    self.ledger.e0 = mechanical_energy(m.p, t, X, V)
+            else:
+                self.ledger.advance(t, P)
+        was_broken = m.rope.broken
+        self.rec.record(t, X, V, A, arrest_T=self._rope_update(t, X))
+        self.prev = (t, mbs.systemData.GetSystemState(exu.ConfigurationType.Current))
+        self.final = (t, X, V)
+        if m.rope.broken and not was_broken:
+            self.ledger.restart(t, m.powers(t, X, V))  # the next step starts without the rope
+            self.event = ("break", t)
+            return False
+        if self.rec.impact is not None and self.sc.kind == "miclic":
+            if self.sc.integration.end == "impact":
                 self.event = ("impact", t)
                 return False
+            k = t / self.dt
+            if abs(k - round(k)) < 1e-6 and kinetic_energy(m.p, t, X, V) < self.sc.integration.rest_energy:
+                self.event = ("rest", t)
+                return False
         return True
+
+    def _rope_update(self, t: float, X) -> float:
+        """After an accepted state: the rope's tension there (N; NaN before full deployment or without
+        a rope), then its s_max update and break check (MODEL.md section 4)."""
+        m = self.model
+        if self.sc.kind != "miclic" or m.n < m.p.n_total or not m.p.arrest:
+            return math.nan
+        return m.rope.update(m.p, self.rec.tail_distance(X), t)
 
     # -- time grid -----------------------------------------------------------------------------
     def _pieces(self, t: float, target: float):
@@ -178,11 +229,13 @@ class Driver:
         sd = mbs.systemData
         state = sd.GetSystemState(exu.ConfigurationType.Current)
         X, V, _ = m.coords()
+        self.ledger.advance(t_e, m.powers(t_e, X, V))  # the substep up to the deployment, old model
         r_t, v_t = rec.tail_point(X, V)
         e = -r_t / max(np.hypot(*r_t), 1e-300)
         c = r_t + 0.5 * ls * e
         new_X = [c[0], c[1], math.atan2(e[1], e[0])]
         new_V = [v_t[0], v_t[1], 0.0]
+        self.ledger.add_segment(m.p, m.n, new_X, new_V)
         m.add_segment(new_X, new_V)
         mbs.Assemble()
         q = np.concatenate([state[0], new_X])
@@ -231,19 +284,36 @@ class Driver:
                 else:
                     t = t_ev
                     continue
-            if kind == "impact":
+            if kind == "break":  # go on from the same state without the rope
+                self._current_to_initial()
+                t = t_ev
+                continue
+            if kind in ("impact", "rest"):
                 status, t = "ok", t_ev
                 break
             if kind == "diverged":
                 status, t = "diverged", t_ev
                 break
-        return self.rec.summary(status, t), self.rec.history_frame()
+        return self._summary(status, t), self.rec.history_frame()
+
+    def _summary(self, status: str, t: float) -> dict:
+        if self.sc.kind != "miclic" or self.final is None:
+            return self.rec.summary(status, t)
+        t_f, X, V = self.final
+        ledger = None
+        if status != "diverged":
+            assert abs(self.ledger.t - t_f) <= _EPS_T, "the ledger must end at the final accepted state"
+            ledger = self.ledger.summary(mechanical_energy(self.model.p, t_f, X, V))
+        rest = status == "ok" and self.sc.integration.end == "rest"
+        return self.rec.summary(status, t, X, ledger, rest)
 
 
-def simulate_scenario(scenario: miclic.Scenario, settings: ExudynSettings | None = None, history: bool = True):
-    """Run one scenario; returns (summary dict, history DataFrame, wall time s, steps, driver)."""
+def simulate_scenario(scenario: miclic.Scenario, settings: ExudynSettings | None = None, history: bool = True,
+                      rocket_start=None):
+    """Run one scenario; returns (summary dict, history DataFrame, wall time s, steps, driver).
+    rocket_start: see ExudynModel."""
     settings = settings or ExudynSettings()
-    drv = Driver(scenario, settings, history)
+    drv = Driver(scenario, settings, history, rocket_start)
     t0 = time.perf_counter()
     drv.build()
     drv.build_time_s = time.perf_counter() - t0

@@ -7,10 +7,12 @@
   ObjectGenericODE2 on the same node whose massMatrixUserFunction adds
   diag(m(t) - m_b, m(t) - m_b, J(t) - J_min): the mass matrix is exactly diag(m(t), m(t), J(t))
   at every Newton iteration (no parameter changes between steps).
-- All external loads (gravity, thrust, aero, ground, pull-out, arrest) come from ONE
-  ObjectGenericODE2 over all nodes with a vectorised forceUserFunction, so they are evaluated
-  inside every Newton iteration, and a jacobianUserFunction with their block-diagonal
-  finite-difference Jacobian.
+- All external loads (gravity, thrust, aero, ground at the segment points and the rocket's base
+  and nose, pull-out, arresting rope) come from ONE ObjectGenericODE2 over all nodes with a
+  vectorised forceUserFunction, so they are evaluated inside every Newton iteration, and a
+  jacobianUserFunction with their block-diagonal finite-difference Jacobian.
+- The rope's history (`rope`, a RopeState) is read by the loads and changed only by the driver
+  between accepted steps.
 """
 
 from __future__ import annotations
@@ -24,14 +26,18 @@ from exudyn.itemInterface import (MarkerBodyPosition, NodeRigidBody2D, ObjectGen
 
 import miclic
 
-from .loads import LoadParams, block_jacobian, node_loads
+from .ledger import powers
+from .loads import LoadParams, RopeState, block_jacobian, node_loads
 
 
 class ExudynModel:
     """Builds and grows the multibody system; `n` is the number of deployed segments."""
 
-    def __init__(self, scenario: miclic.Scenario):
+    def __init__(self, scenario: miclic.Scenario, rocket_start=None):
+        """rocket_start: (x m, y m, theta rad, vx m/s, vy m/s, q rad/s) of the rocket's centre of mass
+        instead of the launch state of MODEL.md section 4 (for checks such as a rocket lying on the ground)."""
         self.scenario = scenario
+        self.rocket_start = rocket_start
         self.p = LoadParams.from_scenario(scenario)
         self.SC = exu.SystemContainer()
         self.mbs = self.SC.AddSystem()
@@ -49,6 +55,7 @@ class ExudynModel:
         else:
             self.tail_marker = self.ground_marker
         self.load_object = None
+        self.rope = RopeState()
 
     @property
     def n(self) -> int:
@@ -61,9 +68,12 @@ class ExudynModel:
         u = np.array([math.cos(th), math.sin(th)])
         r0 = p.x_cg * u  # base at P
         v0 = sc.launch.speed * u
+        q0 = 0.0
+        if self.rocket_start is not None:
+            r0, th, v0, q0 = self.rocket_start[:2], self.rocket_start[2], self.rocket_start[3:5], self.rocket_start[5]
         self.rocket_node = mbs.AddNode(NodeRigidBody2D(referenceCoordinates=[0.0, 0.0, 0.0],
                                                        initialCoordinates=[r0[0], r0[1], th],
-                                                       initialVelocities=[v0[0], v0[1], 0.0]))
+                                                       initialVelocities=[v0[0], v0[1], q0]))
         self.m_base = p.m0 - p.m_prop
         self.J_base = min(p.J0, p.Jb)
         self.rocket_body = mbs.AddObject(ObjectRigidBody2D(mass=self.m_base, inertia=self.J_base,
@@ -103,7 +113,7 @@ class ExudynModel:
 
         def fun(t):
             F = self.thrust(t) if self.has_rocket else 0.0
-            return lambda X, V: node_loads(p, t, X, V, self.n, F)
+            return lambda X, V: node_loads(p, t, X, V, self.n, F, self.rope)
 
         def force_uf(mbs, t, item, q, q_t):
             X = np.asarray(q).reshape(-1, 3)
@@ -135,11 +145,16 @@ class ExudynModel:
                                                                 jacobianUserFunction=jac_uf))
 
     def thrust(self, t: float) -> float:
-        """F(t), N, with the left limit at the end of a chunk (the equations hold at the step end)."""
+        """F(t), N: the right limit at the start of a chunk (its initial accelerations), the left limit
+        elsewhere (the equations of a step hold at its end, inside the chunk's thrust piece)."""
         p = self.p
         if t <= self.chunk_start + 1e-12:
-            return p.thrust_at(t)
+            return p.thrust_right(t)
         return p.thrust_at(t - 1e-10)
+
+    def powers(self, t: float, X, V):
+        """Power of each ledger term, W, at the state (X, V) with the loads the solver uses at t."""
+        return powers(self.p, t, X, V, self.n, self.thrust(t), self.rope)
 
     # -- state access --------------------------------------------------------------------------
     def coords(self, config=exu.ConfigurationType.Current):

@@ -1,4 +1,4 @@
-"""Outputs of docs/MODEL.md section 11 from the accepted states of the Exudyn reference."""
+"""Outputs of docs/MODEL.md section 11 (version 3) from the accepted states of the Exudyn reference."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pandas as pd
 import miclic
 from miclic.outputs import HISTORY_COLUMNS, SUMMARY_KEYS, phi_column
 
-from .loads import base_point, base_velocity, rocket_aero, tail_load
+from .loads import base_point, base_velocity, rocket_aero, rocket_points, tail_load
 
 
 class Recorder:
@@ -26,14 +26,15 @@ class Recorder:
         self.sample_period = scenario.outputs.history_every * scenario.integration.dt  # s
         self.t_burnout = scenario.thrust.burnout_time_s if scenario.kind == "miclic" else math.nan
         self.peak_tension = (0.0, math.nan)
+        self.peak_tension_powered = 0.0
         self.max_aoa = 0.0
         self.peak_tail_acc = 0.0
         self.peak_arrest = math.nan
         self.seg_at_burnout = math.nan
         self.full_deploy_t = math.nan
         self.vy_full = math.nan
-        self.impact = None  # (t, x) once the rocket reached the ground
-        self.last = None  # (t, x_R, y_R) of the previous accepted state
+        self.impact = None  # (t, x, w, X_before, X_after) once the base or the nose reached the ground
+        self.last = None  # (t, x_R, lowest of y_B, y_N, X) of the previous accepted state
         self.e0 = None
         self.drift = 0.0
 
@@ -73,9 +74,28 @@ class Recorder:
         m = self.model
         if m.n == 0:
             r, v = self.tail_point(X, V)
-            return float(np.hypot(*tail_load(self.p, 0, r, v)))
+            return float(np.hypot(*tail_load(self.p, 0, r, v, self.model.rope)))
         f = m.mbs.GetObjectOutput(m.joints[0], exu.OutputVariableType.Force)
         return float(math.hypot(f[0], f[1]))
+
+    def lowest_point(self, X) -> float:
+        """The lower of the rocket's base and nose heights, m (the impact's crossing function)."""
+        _, pos, _ = rocket_points(self.p, X[0], np.zeros(3))
+        return float(min(pos[0, 1], pos[1, 1]))
+
+    def explosive_points(self, X):
+        """Hinge points of the explosive section (input of its first segment, outputs of all its
+        segments), (k + 1, 2) m; None unless the whole section is deployed. Rows of X: rocket first."""
+        first, last = self.sc.line.explosive_segments
+        if X.shape[0] - 1 < last:
+            return None
+        seg = X[first:last + 1]
+        h = 0.5 * self.p.ls
+        c, s = np.cos(seg[:, 2]), np.sin(seg[:, 2])
+        pts = np.empty((len(seg) + 1, 2))
+        pts[0] = seg[0, 0] - h * c[0], seg[0, 1] - h * s[0]
+        pts[1:, 0], pts[1:, 1] = seg[:, 0] + h * c, seg[:, 1] + h * s
+        return pts
 
     def energy(self, X, V) -> float:
         """Kinetic + potential energy of the segments, J."""
@@ -85,8 +105,9 @@ class Recorder:
         return float(np.sum(0.5 * ms * (V[:, 0] ** 2 + V[:, 1] ** 2) + 0.5 * J * V[:, 2] ** 2 + ms * p.g * X[:, 1]))
 
     # -- per accepted state --------------------------------------------------------------------
-    def record(self, t: float, X, V, A, replace: bool = False):
-        """Update peaks, events and history with the state at t; replace: the same t again (right limit)."""
+    def record(self, t: float, X, V, A, replace: bool = False, arrest_T: float = math.nan):
+        """Update peaks, events and history with the state at t; replace: the same t again (right limit);
+        arrest_T: the rope tension at this state, N (NaN before full deployment or without a rope)."""
         m, p = self.model, self.p
         n = m.n
         tension = self.tension(X, V) if n > 0 or m.has_rocket else math.nan
@@ -97,21 +118,21 @@ class Recorder:
             _, _, alpha = rocket_aero(p, vr, xr[2], vr[2])
             if t < self.t_burnout - 1e-12:
                 self.max_aoa = max(self.max_aoa, abs(math.degrees(alpha)))
+                self.peak_tension_powered = max(self.peak_tension_powered, tension)
             if abs(t - self.t_burnout) < 1e-9:
                 self.seg_at_burnout = n
             if n < p.n_total:
                 self.peak_tail_acc = max(self.peak_tail_acc, float(np.hypot(*self.tail_acceleration(X, V, A))))
-            elif p.arrest:
-                r, v = self.tail_point(X, V)
-                fa = float(np.hypot(*tail_load(p, n, r, v)))
-                self.peak_arrest = fa if math.isnan(self.peak_arrest) else max(self.peak_arrest, fa)
+            elif not math.isnan(arrest_T):
+                self.peak_arrest = arrest_T if math.isnan(self.peak_arrest) else max(self.peak_arrest, arrest_T)
             if replace:
                 return self._history(t, X, V, A, tension, replace)
-            if self.impact is None and t > self.sc.integration.impact_after and xr[1] <= 0.0 and self.last is not None:
-                t0, x0, y0 = self.last
-                w = (0.0 - y0) / (xr[1] - y0) if xr[1] != y0 else 1.0
-                self.impact = (t0 + w * (t - t0), x0 + w * (xr[0] - x0))
-            self.last = (t, xr[0], xr[1])
+            low = self.lowest_point(X)
+            if self.impact is None and t > self.sc.integration.impact_after and low <= 0.0 and self.last is not None:
+                t0, x0, low0, X0 = self.last
+                w = (0.0 - low0) / (low - low0) if low != low0 else 1.0
+                self.impact = (t0 + w * (t - t0), x0 + w * (xr[0] - x0), w, X0, X.copy())
+            self.last = (t, xr[0], low, X.copy())
         else:
             e = self.energy(X, V)
             if self.e0 is None:
@@ -156,20 +177,46 @@ class Recorder:
             self.vy_full = vy
 
     # -- results -------------------------------------------------------------------------------
-    def summary(self, status: str, t_end: float) -> dict:
+    def laydown(self, pts) -> dict:
+        """Lay-down outputs of the explosive section from its hinge points (k + 1, 2) m (NaN if None)."""
+        if pts is None:
+            return {}
+        length = (len(pts) - 1) * self.p.ls
+        return dict(laydown_near_m=float(pts[:, 0].min()), laydown_far_m=float(pts[:, 0].max()),
+                    laydown_straightness=float(np.hypot(*(pts[-1] - pts[0])) / length),
+                    laydown_max_height_m=float(pts[:, 1].max()))
+
+    def summary(self, status: str, t_end: float, X_end=None, ledger: dict | None = None, rest: bool = False) -> dict:
+        """The summary record. X_end: node coordinates of the final accepted state; ledger: the energy
+        outputs; rest: the run ended at rest (end = 'rest'). With end = 'impact' the end-of-run
+        outputs (lay-down, rocket_rest_x_m) are interpolated to the impact time, like range_m."""
         out = {k: math.nan for k in SUMMARY_KEYS}
         out["status"] = status
         out["segments_deployed"] = self.model.n
         out["end_time_s"] = t_end
         if self.model.has_rocket:
+            rope = self.model.rope
             if self.impact is not None:
-                out["flight_time_s"], out["range_m"] = self.impact
-                out["end_time_s"] = self.impact[0]
+                out["flight_time_s"], out["range_m"] = self.impact[:2]
             out.update(peak_tension_N=self.peak_tension[0], peak_tension_time_s=self.peak_tension[1],
+                       peak_tension_powered_N=self.peak_tension_powered,
                        burnout_time_s=self.t_burnout, segments_at_burnout=self.seg_at_burnout,
                        full_deployment_time_s=self.full_deploy_t, vy_at_full_deployment_mps=self.vy_full,
                        max_abs_aoa_powered_deg=self.max_aoa, peak_tail_acceleration_mps2=self.peak_tail_acc,
-                       peak_arrest_force_N=self.peak_arrest)
+                       peak_arrest_force_N=self.peak_arrest, arrest_broken=rope.broken,
+                       arrest_break_time_s=rope.break_time)
+            if status != "diverged":
+                if self.sc.integration.end == "impact" and self.impact is not None:
+                    t_i, x_i, w, X0, X1 = self.impact
+                    out["end_time_s"], out["rocket_rest_x_m"] = t_i, x_i
+                    p0, p1 = self.explosive_points(X0), self.explosive_points(X1)
+                    out.update(self.laydown(None if p0 is None or p1 is None else p0 + w * (p1 - p0)))
+                elif X_end is not None:
+                    out["rocket_rest_x_m"] = float(X_end[0, 0])
+                    out.update(self.laydown(self.explosive_points(X_end)))
+                if rest:
+                    out["rest_time_s"] = t_end
+                out.update(ledger or {})
         else:
             out["energy_drift_rel"] = self.drift
         return out

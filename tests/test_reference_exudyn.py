@@ -68,20 +68,20 @@ def test_variable_mass_rocket_follows_tsiolkovsky():
     assert h.segments_deployed.iloc[-1] == 0
 
 
-def test_shortened_paper_case_deploys_and_lands():
-    """A 10 m + 5 m line: fully out at about 0.47 s, the arrest link pulls the rocket down before burnout."""
+def test_shortened_paper_case_deploys_and_the_rope_takes_over():
+    """A 10 m + 5 m line for 0.6 s: fully out at about 0.47 s, then the arresting rope pulls."""
     sc = miclic.load_scenario("paper_2019", {"outputs.phi_segments": [1, 15], "line.sections[0].length": 10.0,
-                                             "line.sections[1].length": 5.0})
+                                             "line.sections[1].length": 5.0, "integration.t_max": 0.6})
     res = rx.simulate(sc)
     s = res.summary
     assert tuple(s) == SUMMARY_KEYS
     assert list(res.history.columns) == [*HISTORY_COLUMNS, "phi_1", "phi_15"]
-    assert s["status"] == "ok"
+    assert s["status"] == "t_max" and s["end_time_s"] == pytest.approx(0.6)
     assert s["segments_deployed"] == 15
-    assert math.isnan(s["segments_at_burnout"])  # it lands before burnout
+    assert math.isnan(s["segments_at_burnout"]) and math.isnan(s["flight_time_s"])
     assert 0.3 < s["full_deployment_time_s"] < 0.6
-    assert s["flight_time_s"] == pytest.approx(s["end_time_s"])
     assert s["peak_arrest_force_N"] > 0 and s["peak_tension_N"] > 1e3
+    assert s["peak_tension_powered_N"] == s["peak_tension_N"]  # all of it under thrust
     h = res.history
     # deployment: n never decreases, and each new segment starts at the box
     assert np.all(np.diff(h.segments_deployed) >= 0)
@@ -96,6 +96,9 @@ def test_full_paper_case_1():
     assert s["status"] == "ok" and s["segments_deployed"] == 150
     assert 95 <= s["segments_at_burnout"] <= 105
     assert 2.5 < s["full_deployment_time_s"] < 3.6
+    assert s["flight_time_s"] == pytest.approx(s["end_time_s"]) and s["rocket_rest_x_m"] == s["range_m"]
+    assert 0.0 < s["laydown_near_m"] < s["laydown_far_m"] < s["range_m"]
+    assert s["energy_residual_rel"] < 1e-5
 
 
 # -- the load functions (reference_exudyn/loads.py) -----------------------------------------------
