@@ -64,7 +64,14 @@ def crosscheck_markdown(table: pd.DataFrame, runs=None, timing_df: pd.DataFrame 
              "have deployed a different number of segments and those within one step of a thrust breakpoint, the "
              "full deployment or a rope break (events whose times the solvers place less than a step apart). Runs "
              "to rest are never compared point by point (docs/MODEL.md section 5).", "",
-             "## Tolerances", "", "| quantity | measure | measured | tolerance |", "|---|---|---|---|"]
+             ]
+    pick = table[table.case.str.startswith("paper") & (table.quantity == "energy_pickup_J")]
+    if len(pick):
+        lines += [f"The paper_2019 cases use its beta = 0.25, below the loss-free 1/2: that pick-up creates energy, "
+                  f"{pick.tmm.min() / 1e3:+.0f} to {pick.tmm.max() / 1e3:+.0f} kJ per flight by the TMM ledger "
+                  "(`energy_pickup_J`); the comparison is of the model as it stands, not of a physical pick-up "
+                  "(baseline, beta = 0.5, is).", ""]
+    lines += ["## Tolerances", "", "| quantity | measure | measured | tolerance |", "|---|---|---|---|"]
     lines += [f"| {q} | {k} | {m} | {t} |" for q, k, m, t in tolerance_table()]
     lines.append("")
     if step_study is not None:
