@@ -43,6 +43,9 @@ def main(args: argparse.Namespace) -> int:
     from sweeps import calibrate as C
 
     defn = C.load_calibration(args.calibration)
+    if args.resume and args.overwrite:
+        raise ScenarioError("--resume and --overwrite are invalid together: continue the saved calibration "
+                            "(--resume) or start again (--overwrite)")
     if args.max_flights is not None and args.max_flights < 1:
         raise ScenarioError(f"--max-flights = {args.max_flights} is invalid: must be an integer >= 1")
     budget = args.max_flights or defn.optimiser.max_flights

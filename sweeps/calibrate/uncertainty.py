@@ -8,9 +8,12 @@ optimum is about |r0 + J dx|^2, so the parameters' covariance is (J^T J)^-1. J c
 differences in the [0, 1] box coordinates (step `defn.jacobian_step`, one-sided at a bound) and is
 carried to SI units by the box map. `std_error` takes the scales as the observations' standard
 deviations; `std_error_rescaled` multiplies it by sqrt(objective / (targets - parameters)), the
-usual estimate when the scales are only relative weights. A target whose number goes missing at a
-step, or a parameter whose column of J is zero (a flat direction), makes the matrix singular: then
-the standard errors are NaN and `condition` says how far from invertible J^T J is.
+usual estimate when the scales are only relative weights. A parameter no target moves with (a zero
+column of J) gets an infinite standard error; a target whose number goes missing at a step (no
+derivative), or J^T J beyond MAX_CONDITION (two parameters that act only together, such as the
+line's C_t and diameter), leaves the standard errors NaN, and `condition` says how far from
+invertible J^T J is. Integer targets (segments deployed) change in steps, so their derivatives are
+step-size dependent: the errors are an approximation, not a measurement.
 
 The profile is a slice: one parameter moves along its whole box, the others stay at the optimum
 (no re-optimisation), so a flat line means the targets do not see that parameter there.
