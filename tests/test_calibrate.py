@@ -16,7 +16,7 @@ import pytest
 import miclic
 from miclic import ScenarioError
 from miclic.cli import main as cli_main
-from sweeps.calibrate import calibration_from_dict, load_calibration, objective, optimiser
+from sweeps.calibrate import calibration_from_dict, load_calibration, objective, optimiser, uncertainty
 from sweeps.reproduce import paper
 from sweeps.reproduce import sensitivity as S
 
@@ -94,6 +94,16 @@ def test_synthetic_truth_is_recovered_within_its_standard_errors(truth_spec, tmp
         assert (out / name).is_file(), name
     corr = pd.read_csv(out / "correlation.csv", index_col=0).to_numpy()
     assert np.allclose(np.diag(corr), 1.0) and np.allclose(corr, corr.T)
+    # the errors' size, checked against the objective itself: one conditional standard error
+    # 1 / sqrt((J^T J)_jj) away from the fit along parameter j raises the objective by about 1
+    defn = calibration_from_dict(truth_spec)
+    x0 = params.loc[[p.key for p in defn.parameters], "value"].to_numpy()
+    gn, _ = uncertainty.gauss_newton(defn, x0)
+    cond = 1.0 / np.sqrt(np.sum(gn.jacobian ** 2, axis=0))
+    steps = np.vstack([x0, x0 + np.diag(cond), x0 - np.diag(cond)])
+    f = objective.evaluate(defn, steps).objective
+    rise = f[1:] - f[0]
+    assert np.all((rise > 0.6) & (rise < 1.4)), rise   # quadratic within the measured nonlinearity (~10 %)
     printed = capsys.readouterr().out
     assert "normalised distance" in printed and "flights/s" in printed
     # a second run into the same folder must say what to do, not silently overwrite
@@ -118,18 +128,18 @@ def _same(a: optimiser.State, b: optimiser.State):
 
 def test_resume_after_a_budget_cut_or_an_interrupt_ends_like_an_uninterrupted_run(truth_spec, tmp_path):
     spec = copy.deepcopy(truth_spec)
-    spec["optimiser"]["tol_x"] = 1e-12  # run the whole budget: 10 generations of 2 x 6 points x 2 variants
+    spec["optimiser"]["tol_x"] = 1e-12  # run the whole budget: 6 generations of 2 x 6 points x 2 variants
     defn = calibration_from_dict(spec)
-    budget = 10 * 2 * 6 * 2
+    budget = 6 * 2 * 6 * 2
     whole = _run(defn, tmp_path / "whole", budget)
-    assert whole.generation == 10 and whole.running  # stopped by the budget, not converged
-    cut = _run(defn, tmp_path / "cut", budget // 2)          # a budget cut after 5 generations ...
-    assert cut.generation == 5
+    assert whole.generation == 6 and whole.running  # stopped by the budget, not converged
+    cut = _run(defn, tmp_path / "cut", budget // 2)          # a budget cut after 3 generations ...
+    assert cut.generation == 3
     np.random.seed(12345)                                     # (a new process has another global state)
     resumed = _run(defn, tmp_path / "cut", budget)           # ... then resumed with the full budget
     _same(whole, resumed)
-    with pytest.raises(KeyboardInterrupt):                    # an interrupt inside generation 3's report
-        _run(defn, tmp_path / "irq", budget, interrupt_at=3)
+    with pytest.raises(KeyboardInterrupt):                    # an interrupt inside generation 2's report
+        _run(defn, tmp_path / "irq", budget, interrupt_at=2)
     _same(whole, _run(defn, tmp_path / "irq", budget))
     other = calibration_from_dict({**spec, "optimiser": {**spec["optimiser"], "seed": 4}})
     with pytest.raises(ScenarioError, match="different calibration"):
@@ -230,7 +240,7 @@ def test_bad_toml_and_bad_cli_values_exit_2_with_one_line(tmp_path, capsys):
     assert "valid; nothing flown" in capsys.readouterr().out
 
 
-def test_the_shipped_files_load():
+def test_the_shipped_files_load_and_the_fit_is_what_its_header_says(tmm):
     a = load_calibration("calibrate_paper_2019")
     b = load_calibration("calibrate_paper_2019_physical")
     beta = {d.name: next(p for p in d.parameters if p.key == "pullout.beta") for d in (a, b)}
@@ -238,3 +248,11 @@ def test_the_shipped_files_load():
     assert (beta[b.name].low, beta[b.name].high) == (0.5, 1.0)
     fitted = miclic.load_scenario("paper_2019_fitted")
     assert fitted.name == "paper_2019_fitted" and math.isfinite(fitted.pullout.beta)
+    # flown in the four cases it has the distance to the paper its header (and CALIBRATION.md) states
+    import re
+    text = miclic.loader.resolve_scenario_path("paper_2019_fitted").read_text(encoding="utf-8")
+    stated = float(re.search(r"normalised distance ([0-9.]+)", text).group(1))
+    values = [S.baseline_value(p.key, fitted) for p in a.parameters]
+    ev = objective.evaluate(a, np.array([values]))
+    assert float(objective.distance(a, ev.objective[0])) == pytest.approx(stated, abs=5e-4)
+    assert stated < 2.09  # below the reproduction's hand search

@@ -74,7 +74,7 @@ def main(args: argparse.Namespace) -> int:
         bar.refresh()
 
     t0 = time.perf_counter()
-    command = "miclic calibrate " + " ".join(shlex.quote(a) for a in sys.argv[2:]) if len(sys.argv) > 2 else ""
+    command = _command_line(args)
     try:
         res = C.calibrate(defn, out, max_flights=args.max_flights, resume=args.resume, overwrite=args.overwrite,
                           progress=progress, command=command)
@@ -103,3 +103,16 @@ def main(args: argparse.Namespace) -> int:
         written = C.write_docs(res, args.write_docs)
         print(f"docs: {', '.join(str(p) for p in written)}")
     return 0
+
+
+def _command_line(args: argparse.Namespace) -> str:
+    """The command as it would be typed again (recorded with the results)."""
+    parts = ["miclic", "calibrate", str(args.calibration)]
+    if args.out is not None:
+        parts += ["--out", str(args.out)]
+    if args.max_flights is not None:
+        parts += ["--max-flights", str(args.max_flights)]
+    parts += [flag for flag, on in (("--resume", args.resume), ("--overwrite", args.overwrite)) if on]
+    if args.write_docs is not None:
+        parts += ["--write-docs", str(args.write_docs)]
+    return " ".join(shlex.quote(p) for p in parts)

@@ -83,6 +83,11 @@ class State:
         return [r for r in self.restarts if not r.stop]
 
 
+def _mean(es) -> np.ndarray:
+    """The strategy's mean in the box (cma keeps it unbounded and maps it in, as its points)."""
+    return np.asarray(es.boundary_handler.transform(es.mean))
+
+
 def new_state(defn: CalibrationDefinition) -> State:
     import cma
 
@@ -164,7 +169,7 @@ def optimise(defn: CalibrationDefinition, out_dir: Path, max_flights: int | None
             state.history.append({"generation": state.generation, "restart": r.index, "flights": state.flights + ev.flights,
                                   "generation_best": float(f[k]), "best_so_far": r.best_f,
                                   "sigma": float(r.es.sigma), **{f"mean:{p.key}": float(p.from_unit(m))
-                                                                 for p, m in zip(defn.parameters, r.es.mean)}})
+                                                                 for p, m in zip(defn.parameters, _mean(r.es))}})
             stop = r.es.stop()
             if stop:
                 r.stop = ", ".join(f"{k}" for k in stop)
