@@ -8,6 +8,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -126,13 +127,18 @@ def _same(a: optimiser.State, b: optimiser.State):
         assert ra.best_f == rb.best_f and np.array_equal(ra.best_unit, rb.best_unit) and ra.stop == rb.stop
 
 
-def test_resume_after_a_budget_cut_or_an_interrupt_ends_like_an_uninterrupted_run(truth_spec, tmp_path):
+def test_resume_after_a_budget_cut_or_an_interrupt_ends_like_an_uninterrupted_run(truth_spec, tmp_path, monkeypatch):
+    import tmm_taichi
+    launches = []
+    real = tmm_taichi.simulate_batch
+    monkeypatch.setattr(tmm_taichi, "simulate_batch", lambda *a, **k: launches.append(len(a[0])) or real(*a, **k))
     spec = copy.deepcopy(truth_spec)
     spec["optimiser"]["tol_x"] = 1e-12  # run the whole budget: 6 generations of 2 x 6 points x 2 variants
     defn = calibration_from_dict(spec)
     budget = 6 * 2 * 6 * 2
     whole = _run(defn, tmp_path / "whole", budget)
     assert whole.generation == 6 and whole.running  # stopped by the budget, not converged
+    assert launches == [2 * 6 * 2] * 6  # each generation, every restart's population in every variant, is one batch
     cut = _run(defn, tmp_path / "cut", budget // 2)          # a budget cut after 3 generations ...
     assert cut.generation == 3
     np.random.seed(12345)                                     # (a new process has another global state)
@@ -238,6 +244,11 @@ def test_bad_toml_and_bad_cli_values_exit_2_with_one_line(tmp_path, capsys):
     assert "--max-flights = 0 is invalid" in capsys.readouterr().err
     assert cli_main(["calibrate", str(good), "--dry-run"]) == 0
     assert "valid; nothing flown" in capsys.readouterr().out
+    docs = Path(__file__).resolve().parents[1] / "docs"   # results never go where tracked files are
+    assert cli_main(["calibrate", str(good), "--out", str(docs), "--no-progress"]) == 2
+    assert "holds tracked repository files" in capsys.readouterr().err
+    assert cli_main(["calibrate", str(good), "--resume", "--overwrite"]) == 2
+    assert "--resume and --overwrite are invalid together" in capsys.readouterr().err
 
 
 def test_the_shipped_files_load_and_the_fit_is_what_its_header_says(tmm):

@@ -60,6 +60,8 @@ def main(args: argparse.Namespace) -> int:
         print("valid; nothing flown (--dry-run)")
         return 0
 
+    if args.resume and not (out / "state.pkl").exists():
+        print(f"--resume: no saved calibration in {out}; starting a new one")
     bar = None
     if not args.no_progress and not args.quiet:
         from tqdm import tqdm

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-import miclic
 from miclic import ScenarioError
 from miclic.loader import apply_overrides
 
