@@ -45,6 +45,7 @@ class Driver:
         self.model = ExudynModel(scenario, rocket_start)
         self.ledger = Ledger() if scenario.kind == "miclic" else None
         self.final = None  # (t, X, V) of the last accepted state
+        self.ledger_states = [None, None]  # (ledger terms J, E J) at the accepted state before the last, and at the last
         self.rec = Recorder(scenario, self.model, history)
         self.event = None
         self.recording = True
@@ -148,18 +149,19 @@ class Driver:
                     self.ledger.e0 = mechanical_energy(m.p, t, X, V)
             else:
                 self.ledger.advance(t, P)
+            self.ledger_states = [self.ledger_states[1], (self.ledger.work.copy(), mechanical_energy(m.p, t, X, V))]
         was_broken = m.rope.broken
         self.rec.record(t, X, V, A, arrest_T=self._rope_update(t, X))
         self.prev = (t, mbs.systemData.GetSystemState(exu.ConfigurationType.Current))
         self.final = (t, X, V)
+        if self.rec.impact is not None and self.sc.integration.end == "impact":
+            self.event = ("impact", t)
+            return False
         if m.rope.broken and not was_broken:
             self.ledger.restart(t, m.powers(t, X, V))  # the next step starts without the rope
             self.event = ("break", t)
             return False
-        if self.rec.impact is not None and self.sc.kind == "miclic":
-            if self.sc.integration.end == "impact":
-                self.event = ("impact", t)
-                return False
+        if self.rec.impact is not None:
             k = t / self.dt
             if abs(k - round(k)) < 1e-6 and kinetic_energy(m.p, t, X, V) < self.sc.integration.rest_energy:
                 self.event = ("rest", t)
@@ -303,7 +305,12 @@ class Driver:
         ledger = None
         if status != "diverged":
             assert abs(self.ledger.t - t_f) <= _EPS_T, "the ledger must end at the final accepted state"
-            ledger = self.ledger.summary(mechanical_energy(self.model.p, t_f, X, V))
+            (w0, e0), (w1, e1) = self.ledger_states if self.ledger_states[0] is not None else [self.ledger_states[1]] * 2
+            if self.sc.integration.end == "impact" and self.rec.impact is not None:
+                # at the impact time, like range_m: linear in the step, so it still closes
+                w = self.rec.impact[2]
+                w1, e1 = w0 + w * (w1 - w0), e0 + w * (e1 - e0)
+            ledger = self.ledger.summary(e1, w1)
         rest = status == "ok" and self.sc.integration.end == "rest"
         return self.rec.summary(status, t, X, ledger, rest)
 

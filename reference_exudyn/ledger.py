@@ -114,11 +114,13 @@ class Ledger:
         work, self.t, self.P, self.e0 = snap
         self.work = work.copy()
 
-    def summary(self, e_end: float) -> dict:
-        """The ledger outputs of MODEL.md section 12 (J, and the relative residual)."""
-        out = {k: float(w) for k, w in zip(ENERGY_TERMS, self.work)}
+    def summary(self, e_end: float, work: np.ndarray | None = None) -> dict:
+        """The ledger outputs of MODEL.md section 12 (J, and the relative residual) with the
+        mechanical energy e_end (J) and the terms `work` (J; default: the running ones)."""
+        work = self.work if work is None else work
+        out = {k: float(w) for k, w in zip(ENERGY_TERMS, work)}
         change = e_end - self.e0
         out["energy_mechanical_change_J"] = change
-        scale = float(np.sum(np.abs(self.work)))
-        out["energy_residual_rel"] = abs(change - float(np.sum(self.work))) / scale if scale > 0 else math.nan
+        scale = float(np.sum(np.abs(work)))
+        out["energy_residual_rel"] = abs(change - float(np.sum(work))) / scale if scale > 0 else math.nan
         return out
