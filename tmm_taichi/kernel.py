@@ -113,16 +113,21 @@ def func_final_outputs(g, q, rows, n, m_rocket, j_rocket, info_f: ti.template(),
     """Lane q's outputs from its final state (the stage state at s = 0 of its last round): the
     energy at the end and the ledger's terms, the rocket's final x and the explosive section's
     lay-down (docs/MODEL.md 11, 12). For a run that ended at the impact every point is taken back
-    to the impact time along its velocity, as range_m is interpolated inside the step."""
+    to the impact time along its velocity, and the ledger along its powers, as range_m is
+    interpolated inside the step."""
     b = g * lanes.LANES + q
-    out[b, O_E_END] = func_balance(g, q, rows, n, m_rocket, j_rocket, info_f, info_i, seg, scr, roc)[2]
-    for j in ti.static(range(N_LEDGER)):
-        out[b, O_LEDGER + j] = ctl[b, CT_W + j]
     back = 0.0
     out[b, O_REST_X] = roc[b, RX]
     if info_i[b, END_REST] == 0 and out[b, O_STATUS] == STATUS_OK:
         back = ctl[b, CT_T] - out[b, O_TFLIGHT]
         out[b, O_REST_X] = out[b, O_RANGE]
+    # the ledger at the run's end too: its terms and E taken back along this state's powers (the
+    # stage-0 powers, CT_WACC at s = 0), dE/dt being their sum; the residual is unchanged by it
+    e_end = func_balance(g, q, rows, n, m_rocket, j_rocket, info_f, info_i, seg, scr, roc)[2]
+    for j in ti.static(range(N_LEDGER)):
+        out[b, O_LEDGER + j] = ctl[b, CT_W + j] - back * ctl[b, CT_WACC + j]
+        e_end -= back * ctl[b, CT_WACC + j]
+    out[b, O_E_END] = e_end
     i0 = info_i[b, EXP_I0]
     i1 = info_i[b, EXP_I1]
     if info_i[b, KIND] == KIND_MICLIC and n > i1:
