@@ -133,7 +133,8 @@ def _step_study(runs, cc):
         full = cr.runs["exudyn"]
         print(f"  step study: {cr.case.name} with Exudyn at {full.dt / 2:g} s", file=sys.stderr)
         half = cc.run_exudyn(cr.case.scenario, history=False, dt=full.dt / 2)
-        for row in cc.compare_flight_summaries(cr.case.name, full.summary, half.summary, f"exudyn dt/2 = {half.dt:g} s"):
+        for row in cc.compare_flight_summaries(cr.case.name, full.summary, half.summary, f"exudyn dt/2 = {half.dt:g} s",
+                                               a_name=f"exudyn dt = {full.dt:g} s"):
             rows.append({"case": row["case"], "quantity": row["quantity"], f"exudyn dt = {full.dt:g} s": row["tmm"],
                          "exudyn dt/2": row["reference_value"], "measure": row["measure"],
                          "cross-check tolerance": row["tolerance"]})

@@ -106,9 +106,10 @@ def compare_chain(cr: CaseRuns) -> list[dict]:
     return rows
 
 
-def compare_flight_summaries(name: str, a: dict, b: dict, ref: str = "exudyn", ta=math.nan, tb=math.nan) -> list[dict]:
+def compare_flight_summaries(name: str, a: dict, b: dict, ref: str = "exudyn", ta=math.nan, tb=math.nan,
+                             a_name: str = "tmm") -> list[dict]:
     """Rows for every summary quantity of two flights (a: TMM, b: the reference), the status
-    and each solver's ledger residual."""
+    and each solver's ledger residual (bounded by RESIDUAL_BOUNDS of the solver the name starts with)."""
     rows = []
     scale = _num(b.get("energy_thrust_J"))
     for q, tol in FLIGHT_TOLERANCES.items():
@@ -119,9 +120,9 @@ def compare_flight_summaries(name: str, a: dict, b: dict, ref: str = "exudyn", t
     st_a, st_b = a.get("status"), b.get("status")
     rows.append(_row(name, f"status ({st_a} / {st_b})", "", math.nan, ref, math.nan, "equal", "equal",
                      st_a == st_b == "ok", ta, tb, abs_diff=math.nan))
-    for solver, s in (("tmm", a), (ref, b)):
+    for solver, s in ((a_name, a), (ref, b)):
         res = _num(s.get("energy_residual_rel"))
-        bound = RESIDUAL_BOUNDS[solver]
+        bound = RESIDUAL_BOUNDS.get(solver.split()[0], RESIDUAL_BOUNDS["exudyn"])
         rows.append(_row(name, f"energy_residual_rel ({solver})", "1", _num(a.get("energy_residual_rel")), ref,
                          _num(b.get("energy_residual_rel")), "bound", f"{solver} <= {bound:g}", res <= bound, ta, tb,
                          abs_diff=math.nan))
@@ -133,13 +134,26 @@ def compare_flight_histories(name: str, a, b, ref: str, breakpoints, window: flo
     rows = []
     drop = event_times(a.summary, breakpoints) + event_times(b.summary)
     peak = _num(b.summary.get("peak_tension_N"))
-    for col, tol in HISTORY_TOLERANCES.items():
-        d, n, dropped = max_history_difference(a.history, b.history, col, drop, window)
+    t_full = _num(b.summary.get("full_deployment_time_s"))
+    for key, tol in HISTORY_TOLERANCES.items():
+        col, _, phase = key.partition(" ")
+        ha, hb = _phase(a.history, phase, t_full), _phase(b.history, phase, t_full)
+        d, n, dropped = max_history_difference(ha, hb, col, drop, window)
         measure = d / peak if tol.kind == "of_peak" else d
-        ok = n > 1 and measure <= tol.limit
-        rows.append(_row(name, f"history {col} (max over {n} samples, {dropped} at events dropped)", tol.unit or "N",
+        ok = (n > 1 and measure <= tol.limit) or (len(ha) == len(hb) == 0)  # a phase neither run reached
+        rows.append(_row(name, f"history {key} (max over {n} samples, {dropped} at events dropped)", tol.unit or "N",
                          math.nan, ref, math.nan, f"{tol.kind} {measure:.3g}", tol.text(), ok, ta, tb, abs_diff=d))
     return rows
+
+
+def _phase(h: pd.DataFrame, phase: str, t_full: float) -> pd.DataFrame:
+    """The samples of one phase: "" the whole run, "deploying" before full deployment, "arrested"
+    from it on (all of the run when the line never fully deployed, or none)."""
+    if not phase:
+        return h
+    if math.isnan(t_full):
+        return h if phase == "deploying" else h.iloc[:0]
+    return h[h["t"] < t_full] if phase == "deploying" else h[h["t"] >= t_full]
 
 
 def compare_flight(cr: CaseRuns) -> list[dict]:

@@ -108,8 +108,13 @@ HISTORY_TOLERANCES: dict[str, Tolerance] = {
     "tension_N": _t("of_peak", 5e-3),
     "x": _t("abs", 5e-3, unit="m"),
     "y": _t("abs", 5e-3, unit="m"),
-    "tail_x": _t("abs", 0.05, unit="m"),
-    "tail_y": _t("abs", 0.05, unit="m"),
+    # the tail while the line pays out (deterministic), and once arrested: after the rope's recoil
+    # the rope end is dragged back over the ground near the box, where the line's rear part is
+    # sensitive (docs/MODEL_NOTES.md, the lay-down's near end), so its agreement is looser
+    "tail_x deploying": _t("abs", 0.05, unit="m"),
+    "tail_y deploying": _t("abs", 0.05, unit="m"),
+    "tail_x arrested": _t("abs", 0.35, unit="m"),
+    "tail_y arrested": _t("abs", 0.05, unit="m"),
 }
 
 #: Each solver's own ledger residual (not a difference between them): an upper bound.
