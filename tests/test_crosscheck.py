@@ -52,8 +52,8 @@ def test_every_summary_output_and_ledger_term_is_compared():
     compared = {q.split(" (")[0] for q in table.quantity}
     not_compared = {"status", "burnout_time_s", "energy_drift_rel", "end_time_s", "rest_time_s", "energy_residual_rel"}
     assert set(miclic.SUMMARY_KEYS) - not_compared <= compared
-    assert {"status", "energy_residual_rel", "history tension_N", "history x", "history y", "history tail_x",
-            "history tail_y"} <= compared
+    assert {"status", "energy_residual_rel", "history tension_N", "history x", "history y", "history tail_x deploying",
+            "history tail_y deploying"} <= compared
 
 
 @pytest.mark.parametrize("over, failing", [

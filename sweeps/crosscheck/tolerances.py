@@ -69,56 +69,61 @@ def _t(kind, measured=0.0, margin=3.0, unit="", note=""):
     return Tolerance(kind, measured, margin, unit, note)
 
 
-# Measured on paper_2019 cases 1-4 and baseline case 1 (model version 3, runs to the impact),
-# TMM at dt = 1e-3 s against Exudyn at 5e-4 s (`miclic crosscheck --write-docs`, 2026-12-16).
-# Where a measured difference is below what the reference's own step error allows (Exudyn at
-# 5e-4 s against 2.5e-4 s, docs/CROSSCHECK.md), that step error is the measurement.
+# Measured on paper_2019 cases 1 and 4 and baseline case 1 (model version 3, runs to the impact),
+# TMM at dt = 1e-3 s against Exudyn at 5e-4 s, on 2026-12-16 (the largest of the three is
+# `measured`; docs/CROSSCHECK.md has each case's). Exudyn at 5e-4 s against 2.5e-4 s (baseline case 1)
+# moves every quantity by less than these, except the ground's ledger term (2.2e-4 of the motor's
+# work against 6.0e-4 measured here): the reference is converged in its step at this level.
 FLIGHT_TOLERANCES: dict[str, Tolerance] = {
-    "range_m": _t("rel", 4e-5),
-    "flight_time_s": _t("rel", 4e-5),
-    "rocket_rest_x_m": _t("rel", 4e-5),
-    "peak_tension_N": _t("rel", 2e-4),
-    "peak_tension_time_s": _t("abs", 1e-3, unit="s", note="the sample of the peak: one step apart at most"),
-    "peak_tension_powered_N": _t("rel", 2e-4),
+    "range_m": _t("rel", 1.2e-5),
+    "flight_time_s": _t("rel", 6.5e-6),
+    "rocket_rest_x_m": _t("rel", 1.2e-5),
+    "peak_tension_N": _t("rel", 2.9e-4),
+    "peak_tension_time_s": _t("abs", 0.026, unit="s",
+                              note="case 1's peak is a plateau before burnout: its time moves by 0.025 s in Exudyn alone"),
+    "peak_tension_powered_N": _t("rel", 2.9e-4),
     "segments_at_burnout": _t("exact", unit="1"),
-    "full_deployment_time_s": _t("rel", 4e-5),
-    "vy_at_full_deployment_mps": _t("abs", 2e-3, unit="m/s"),
-    "max_abs_aoa_powered_deg": _t("abs", 2e-3, unit="deg"),
-    "peak_tail_acceleration_mps2": _t("rel", 2e-3),
-    "peak_arrest_force_N": _t("rel", 2e-4),
+    "full_deployment_time_s": _t("rel", 1.3e-5),
+    "vy_at_full_deployment_mps": _t("abs", 1.5e-3, unit="m/s"),
+    "max_abs_aoa_powered_deg": _t("abs", 2.8e-3, unit="deg"),
+    # the launch state's: identical in both (a floor, not a measured difference)
+    "peak_tail_acceleration_mps2": _t("rel", 1e-12),
+    "peak_arrest_force_N": _t("rel", 4.9e-5),
     "arrest_broken": _t("exact", unit="1"),
-    "arrest_break_time_s": _t("abs", 1e-3, unit="s"),
+    # no measured case breaks its rope: one step of each solver (the break is tested in each solver)
+    "arrest_break_time_s": _t("abs", 1e-3, margin=1.5, unit="s"),
     "segments_deployed": _t("exact", unit="1"),
-    "laydown_near_m": _t("abs", 0.05, unit="m"),
-    "laydown_far_m": _t("abs", 0.01, unit="m"),
-    "laydown_straightness": _t("abs", 3e-4, unit="1"),
-    "laydown_max_height_m": _t("abs", 0.02, unit="m"),
-    "energy_thrust_J": _t("of_thrust", 1e-5),
-    "energy_aero_rocket_J": _t("of_thrust", 1e-5),
-    "energy_aero_line_J": _t("of_thrust", 1e-4),
-    "energy_ground_J": _t("of_thrust", 2e-4),
-    "energy_pickup_J": _t("of_thrust", 1e-4),
-    "energy_arrest_J": _t("of_thrust", 1e-4),
-    "energy_mass_loss_J": _t("of_thrust", 1e-5),
-    "energy_mechanical_change_J": _t("of_thrust", 2e-4),
+    # the section's rear end: not converged in dt in paper case 4 (TMM alone moves 0.33 m between
+    # dt = 1e-3 s and 2.5e-4 s, docs/MODEL_NOTES.md), so its tolerance is wide
+    "laydown_near_m": _t("abs", 0.16, unit="m"),
+    "laydown_far_m": _t("abs", 7.3e-4, unit="m"),
+    "laydown_straightness": _t("abs", 1.5e-3, unit="1"),
+    "laydown_max_height_m": _t("abs", 0.10, unit="m"),
+    "energy_thrust_J": _t("of_thrust", 1.1e-4),
+    "energy_aero_rocket_J": _t("of_thrust", 5.4e-6),
+    "energy_aero_line_J": _t("of_thrust", 7.0e-5),
+    "energy_ground_J": _t("of_thrust", 6.0e-4, margin=1.6),  # 1.6: within the issue's mark, 1e-3 of the motor's work
+    "energy_pickup_J": _t("of_thrust", 1.8e-6),
+    "energy_arrest_J": _t("of_thrust", 5.4e-5),
+    "energy_mass_loss_J": _t("of_thrust", 3.3e-6),
+    "energy_mechanical_change_J": _t("of_thrust", 5.4e-4, margin=1.8),
 }
 
 #: History columns: max over the common samples (events dropped: compare.max_history_difference).
 HISTORY_TOLERANCES: dict[str, Tolerance] = {
-    "tension_N": _t("of_peak", 5e-3),
-    "x": _t("abs", 5e-3, unit="m"),
-    "y": _t("abs", 5e-3, unit="m"),
-    # the tail while the line pays out (deterministic), and once arrested: after the rope's recoil
-    # the rope end is dragged back over the ground near the box, where the line's rear part is
-    # sensitive (docs/MODEL_NOTES.md, the lay-down's near end), so its agreement is looser
-    "tail_x deploying": _t("abs", 0.05, unit="m"),
-    "tail_y deploying": _t("abs", 0.05, unit="m"),
-    "tail_x arrested": _t("abs", 0.35, unit="m"),
-    "tail_y arrested": _t("abs", 0.05, unit="m"),
+    "tension_N": _t("of_peak", 5.2e-3),
+    "x": _t("abs", 1.9e-3, unit="m"),
+    "y": _t("abs", 1.0e-3, unit="m"),
+    # the tail only while the line pays out: once the rope has caught it, the rope's end whips
+    # and is dragged back near the box, and its path is not converged in the step (TMM alone,
+    # dt = 1e-3 s against 2.5e-4 s: 1.6 m in x, 2.0 m in y on paper_2019 case 1, 0.17 m on
+    # baseline), so it is not compared point by point (docs/CROSSCHECK.md)
+    "tail_x deploying": _t("abs", 1.8e-3, unit="m"),
+    "tail_y deploying": _t("abs", 6.3e-4, unit="m"),
 }
 
 #: Each solver's own ledger residual (not a difference between them): an upper bound.
-RESIDUAL_BOUNDS = {"tmm": 2e-5, "exudyn": 1e-3}
+RESIDUAL_BOUNDS = {"tmm": 2e-5, "exudyn": 3e-5}  # measured: TMM 1.0-1.7e-5 (docs/MODEL_NOTES.md), Exudyn 5.9-6.4e-6 at 5e-4 s
 
 #: The chain's angles: TMM vs Kane (the same RK4 at the same step) and vs Exudyn (rad).
 CHAIN_TOLERANCES_RAD = {"kane": 1e-8, "exudyn": 1e-5}
