@@ -3,8 +3,9 @@ calibrate).
 
 Each sub-command lives in `miclic/commands/<name>.py` with `add_arguments(parser)` and
 `main(args) -> int`; solvers are imported only when their command runs. Bad input
-(`ScenarioError`) or an unavailable backend (`UnavailableError`) is printed as one line and
-exits with status 2, never as a traceback.
+(`ScenarioError`), an unavailable backend (`UnavailableError`) or a command line argparse
+refuses is printed as one line and exits with status 2, never as a traceback. Every
+sub-command takes -q/--quiet and -v/--verbose (also before the sub-command) and -o/--out.
 """
 
 from __future__ import annotations
@@ -26,14 +27,40 @@ COMMANDS = {
 }
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are one line (with where to find the usage), exit status 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def version() -> str:
+    """The installed distribution's version (package metadata), else the source tree's."""
+    from importlib import metadata
+
+    try:
+        return metadata.version("miclic")
+    except metadata.PackageNotFoundError:
+        from . import __version__
+        return __version__
+
+
+def _add_verbosity(p: argparse.ArgumentParser, default) -> None:
+    p.add_argument("-v", "--verbose", action="count", default=default, help="more logging (-vv for debug)")
+    p.add_argument("-q", "--quiet", action="store_true", default=default,
+                   help="only warnings, errors and the command's result (no progress, no summary tables)")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="miclic", description="Mine Clearing Line Charge flight simulation.")
-    parser.add_argument("-v", "--verbose", action="count", default=0, help="more logging (-vv for debug)")
-    parser.add_argument("-q", "--quiet", action="store_true", help="only warnings and errors")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    parser = OneLineParser(prog="miclic", description="Mine Clearing Line Charge flight simulation.")
+    parser.add_argument("--version", action="version", version=f"miclic {version()}")
+    _add_verbosity(parser, None)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     for name, help_text in COMMANDS.items():
         module = _command_module(name)
         p = sub.add_parser(name, help=help_text, description=help_text)
+        # SUPPRESS: a flag given before the sub-command is not reset by the sub-parser's default
+        _add_verbosity(p, argparse.SUPPRESS)
         if module is not None:
             module.add_arguments(p)
     return parser
@@ -51,6 +78,7 @@ def _command_module(name: str):
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    args.quiet, args.verbose = bool(args.quiet), int(args.verbose or 0)
     level = logging.ERROR if args.quiet else [logging.WARNING, logging.INFO, logging.DEBUG][min(args.verbose, 2)]
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")
     if args.command is None:

@@ -4,6 +4,13 @@ TOML layout: top-level `name` and `kind`, then one table per noun of `miclic.sce
 (`[rocket]`, `[thrust]`, `[[line.sections]]`, ...). `[thrust]` holds exactly one of
 `case = 1..4 | "regressive"`, `table = [[t_s, F_N], ...]` or `eng = "motor.eng"` (relative to
 the TOML file). Unknown keys are errors that name the key and list the allowed ones.
+
+A scenario file says what it is based on, or is complete. `based_on = "baseline"` (a shipped
+name, or a TOML path relative to the file) takes the base's tables and applies this file's over
+them key by key; an array of tables (`[[line.sections]]`) replaces the base's whole array, and a
+`[thrust]` with case, table or eng replaces the base's curve. A file without `based_on` must give
+every table its kind uses (COMPLETE_TABLES), so a partial file never runs silently on defaults;
+keys left out inside a given table take the dataclass defaults (miclic.scenario).
 """
 
 from __future__ import annotations
@@ -25,6 +32,12 @@ SECTION_TYPES = {
     "pullout": PullOut, "arrest": Arrest, "launch": Launch, "integration": Integration, "outputs": Outputs,
 }
 THRUST_KEYS = ("case", "table", "eng")
+#: Tables a scenario file without `based_on` must give, per kind (outputs: what is recorded, optional).
+COMPLETE_TABLES = {
+    "miclic": ("environment", "rocket", "rocket_aero", "thrust", "line", "ground", "pullout", "arrest", "launch",
+               "integration"),
+    "pinned_chain": ("environment", "line", "ground", "integration"),
+}
 #: Keys of earlier model versions: a file or override that sets one gets what replaced it.
 REMOVED_KEYS = {
     ("arrest", "damping"): "was removed in model version 3: the arresting rope dissipates through its "
@@ -67,23 +80,85 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
 
 
 def load_scenario(name_or_path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scenario:
-    """Load a shipped scenario or a TOML file, then apply dotted-key overrides."""
+    """Load a shipped scenario or a TOML file (following `based_on`), then apply dotted-key overrides."""
     path = resolve_scenario_path(name_or_path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"scenario file '{path}' is not valid TOML: {exc}") from None
-    except OSError as exc:
-        raise ScenarioError(f"scenario file '{path}' cannot be read: {exc.strerror}") from None
-    scenario = scenario_from_dict(data, base_dir=path.parent)
+    scenario = scenario_from_dict(resolved_data(path), base_dir=path.parent)
     return apply_overrides(scenario, overrides or {}, base_dir=Path.cwd())
+
+
+def read_toml(path: Path, what: str = "scenario") -> dict[str, Any]:
+    """The parsed TOML file, or a one-line ScenarioError."""
+    try:
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{what} file '{path}' is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{what} file '{path}' cannot be read: not UTF-8 text ({exc.reason})") from None
+    except OSError as exc:
+        raise ScenarioError(f"{what} file '{path}' cannot be read: {exc.strerror}") from None
+
+
+def resolved_data(path: Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The scenario tables of a file with its `based_on` chain applied (no based_on key left).
+
+    A relative .eng path is made absolute against the file that names it, so a base's motor
+    file is found wherever the file based on it lies."""
+    path = Path(path)
+    data = read_toml(path)
+    thrust = data.get("thrust")
+    if isinstance(thrust, Mapping) and isinstance(thrust.get("eng"), str) and not Path(thrust["eng"]).is_absolute():
+        data["thrust"] = {**thrust, "eng": str(path.parent / thrust["eng"])}
+    if "based_on" not in data:
+        scenario_from_dict(data, base_dir=path.parent)  # unknown keys and bad values first, then what is missing
+        missing = [t for t in COMPLETE_TABLES.get(data.get("kind", "miclic"), ()) if t not in data]
+        if missing:
+            raise ScenarioError(
+                f"scenario file '{path}' is incomplete: it has no based_on and lacks "
+                f"{', '.join(f'[{t}]' for t in missing)}; start it with based_on = \"baseline\" (or another "
+                f"shipped scenario: {', '.join(shipped_scenarios())}, or a TOML path) to take the rest from there, "
+                "or give every table")
+        return data
+    base = data.pop("based_on")
+    if not isinstance(base, str) or not base:
+        raise ScenarioError(f"based_on = {base!r} is invalid: must be a shipped scenario name "
+                            f"({', '.join(shipped_scenarios())}) or a scenario TOML path (in '{path}')")
+    ref = path.parent / base if base.endswith(".toml") and not Path(base).is_absolute() else base
+    base_path = resolve_scenario_path(ref)
+    chain = (*_chain, path)
+    if base_path.resolve() in {p.resolve() for p in chain}:
+        raise ScenarioError(f"based_on = {base!r} is invalid: the files are based on each other in a loop ("
+                            + " -> ".join(str(p) for p in (*chain, base_path)) + ")")
+    merged = merge_tables(resolved_data(base_path, chain), data)
+    if "name" not in data:
+        merged["name"] = path.stem  # not the base's name: this is another scenario
+    return merged
+
+
+def merge_tables(base: Mapping[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    """`over` applied to `base` key by key: tables merge, everything else (arrays of tables
+    included) replaces; a thrust table that gives a curve (case, table, eng) replaces the base's."""
+    out = dict(base)
+    for key, value in over.items():
+        current = out.get(key)
+        if key == "thrust" and isinstance(value, Mapping) and isinstance(current, Mapping):
+            if any(k in value for k in THRUST_KEYS):
+                current = {k: v for k, v in current.items() if k not in (*THRUST_KEYS, "name")}
+            out[key] = {**current, **value}
+        elif isinstance(value, Mapping) and isinstance(current, Mapping):
+            out[key] = merge_tables(current, value)
+        else:
+            out[key] = value
+    return out
 
 
 def scenario_from_dict(data: Mapping[str, Any], base_dir: Path | None = None) -> Scenario:
     """Build a Scenario from the parsed TOML tables (missing tables take their defaults)."""
     data = dict(data)
-    allowed = ("name", "kind", "thrust", "line", *SECTION_TYPES)
+    allowed = ("name", "kind", "based_on", "thrust", "line", *SECTION_TYPES)
     _reject_unknown(data, allowed, "scenario")
+    if "based_on" in data:
+        raise ScenarioError(f"based_on = {data['based_on']!r} is invalid here: a base is followed when a scenario "
+                            "file is loaded (miclic.load_scenario), not in a table of values")
     kwargs: dict[str, Any] = {}
     for key in ("name", "kind"):
         if key in data:

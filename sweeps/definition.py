@@ -41,6 +41,7 @@ and every axis value against the base scenario (through `miclic.loader.set_value
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -65,6 +66,10 @@ ARCHS = ("cpu", "cuda")  # what tmm_taichi.init accepts
 THRUST_AXIS_KEYS = ("thrust", "thrust.case", "thrust.eng")
 RANGE_TOL = 1e-9  # relative to the step: range = [20, 60, 1] includes 60
 DEFAULT_BATCH_SIZE = 500
+#: What SweepDefinition.fingerprint covers (resume and --from-sweep refuse results of another).
+FINGERPRINT_FIELDS = ("the resolved base scenario (based_on chain, [set], --set, thrust points)",
+                      "the axes and their values", "the points of every thrust-axis curve (.eng contents)",
+                      "the design (kind, samples, seed)", "run.batch_size and run.arch", "the miclic version")
 MAX_RUNS = 50_000_000
 
 
@@ -188,13 +193,23 @@ class SweepDefinition:
             "n_runs": self.n_runs, "source_path": self.source_path, "source_text": self.source_text,
         }
 
-    @property
+    @functools.cached_property
     def fingerprint(self) -> str:
-        """Hash of everything that decides the rows of each batch (resume refuses a different one)."""
+        """Hash of everything that decides the rows of each batch (resume refuses a different one):
+        the FINGERPRINT_FIELDS. The base is hashed as the resolved scenario (its based_on chain,
+        [set] and --set applied, the thrust curve as points), and a thrust axis as its curves'
+        points, so an edited .eng file or base scenario changes the fingerprint."""
+        from miclic.scenario_toml import scenario_to_toml
+
         d = self.to_dict()
-        d = {k: d[k] for k in ("base_sha256", "set", "design", "axes", "run")}
-        d["version"] = miclic.__version__
-        return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
+        payload = {
+            "base_scenario": scenario_to_toml(self.base_scenario()),
+            "axes": d["axes"],
+            "thrust_curves": {a.key: [[c.name, c.times_s, c.thrust_N] for c in a.curves] for a in self.axes
+                              if a.curves is not None},
+            "design": d["design"], "run": d["run"], "version": miclic.__version__,
+        }
+        return hashlib.sha256(json.dumps(payload, sort_keys=True, default=str).encode()).hexdigest()[:16]
 
     def replace(self, **changes) -> SweepDefinition:
         return dataclasses.replace(self, **changes)

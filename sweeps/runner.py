@@ -27,7 +27,7 @@ from miclic.outputs import SUMMARY_KEYS
 
 from . import storage
 from .backends import make_backend
-from .definition import SweepDefinition
+from .definition import FINGERPRINT_FIELDS, SweepDefinition
 from .design import Batch, batches, build_scenarios, points, validate_points
 
 log = logging.getLogger(__name__)
@@ -205,6 +205,9 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
         defn = defn.replace(arch=arch)
     if defn.batch_size < 1:
         raise ScenarioError(f"--batch-size = {defn.batch_size!r} is invalid: must be an integer >= 1")
+    if resume and overwrite:
+        raise ScenarioError("--resume together with --overwrite is invalid: resume keeps the results in the output "
+                            "directory, overwrite deletes them; give one")
 
     table = points(defn)
     validate_points(defn, table)  # every point is a valid Scenario before anything runs
@@ -218,9 +221,8 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
                             "pass --resume to continue that sweep or --overwrite to start again")
     if resume and manifest is not None and manifest.get("fingerprint") != defn.fingerprint:
         raise ScenarioError(f"--resume in '{out_dir}' is invalid: the results there come from a different sweep "
-                            f"(fingerprint {manifest.get('fingerprint')}, this one {defn.fingerprint}: the sweep file, "
-                            "its base scenario, the --set values and the batch size must be the same); "
-                            "use another --out or --overwrite")
+                            f"(fingerprint {manifest.get('fingerprint')}, this one {defn.fingerprint}; it covers "
+                            f"{'; '.join(FINGERPRINT_FIELDS)}); use another --out or --overwrite")
     if overwrite and not resume:
         storage.clear(out_dir)
     done = storage.completed_batches(out_dir, defn, sizes) if resume else set()
@@ -279,3 +281,11 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
     log.info("sweep %s: %d runs (%d now) in %.1f s, statuses %s", defn.name, len(table), runs_now, wall,
              run.status_counts())
     return run
+
+
+def point_scenario(defn: SweepDefinition, sim_id: int) -> Scenario:
+    """The Scenario of one sweep point, built exactly as its batch built it (for re-running a row)."""
+    table = points(defn)
+    if isinstance(sim_id, bool) or not isinstance(sim_id, int) or not 0 <= sim_id < len(table):
+        raise ScenarioError(f"--sim-id = {sim_id!r} is invalid: must be an integer between 0 and {len(table) - 1}")
+    return build_scenarios(defn, table.iloc[sim_id:sim_id + 1])[0]

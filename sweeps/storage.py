@@ -30,7 +30,7 @@ import miclic
 from miclic import ScenarioError
 from miclic.outputs import SUMMARY, SUMMARY_KEYS
 
-from .definition import SweepDefinition
+from .definition import FINGERPRINT_FIELDS, SweepDefinition
 
 PARTS = "parts"
 MANIFEST = "sweep.json"
@@ -154,7 +154,8 @@ def clear(out_dir: Path) -> None:
 def write_manifest(out_dir: Path, defn: SweepDefinition) -> Path:
     path = Path(out_dir) / MANIFEST
     path.parent.mkdir(parents=True, exist_ok=True)
-    payload = {"fingerprint": defn.fingerprint, "version": miclic.__version__, "sweep": defn.to_dict()}
+    payload = {"fingerprint": defn.fingerprint, "fingerprint_covers": list(FINGERPRINT_FIELDS),
+               "version": miclic.__version__, "sweep": defn.to_dict()}
     tmp = path.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(payload, indent=2, default=str), encoding="utf-8")
     os.replace(tmp, path)
@@ -213,3 +214,34 @@ def read_results(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     except (OSError, pa.ArrowInvalid) as exc:
         raise ScenarioError(f"results = '{path}' is invalid: not a readable Parquet file ({exc})") from None
     return df, meta
+
+
+def stored_definition(out_dir: Path):
+    """The SweepDefinition a sweep directory was run with, rebuilt from its sweep.json (the sweep
+    file's text, its path for relative names, the --set values), checked against the stored
+    fingerprint: a base scenario or .eng file changed since the sweep ran is an error, as its
+    rows would no longer be what the file describes."""
+    import tomllib
+
+    from .definition import sweep_from_dict
+
+    out_dir = Path(out_dir)
+    manifest = read_manifest(out_dir)
+    if manifest is None:
+        raise ScenarioError(f"--from-sweep = '{out_dir}' is invalid: it holds no {MANIFEST} (not a sweep output directory)")
+    sweep = manifest.get("sweep") or {}
+    source = Path(sweep.get("source_path") or "sweep.toml")
+    try:
+        data = tomllib.loads(sweep.get("source_text") or "")
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"--from-sweep = '{out_dir}' is invalid: the stored sweep file does not parse ({exc})") from None
+    defn = sweep_from_dict(data, source_path=source, source_text=sweep.get("source_text") or "",
+                           overrides=dict(sweep.get("set") or {}))
+    batch = (sweep.get("run") or {}).get("batch_size")
+    if batch:
+        defn = defn.replace(batch_size=int(batch))
+    if manifest.get("fingerprint") != defn.fingerprint:
+        raise ScenarioError(f"--from-sweep = '{out_dir}' is invalid: the sweep's inputs changed since it ran "
+                            f"(fingerprint {manifest.get('fingerprint')}, now {defn.fingerprint}; "
+                            f"covers {', '.join(FINGERPRINT_FIELDS)})")
+    return defn
