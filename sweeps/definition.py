@@ -29,9 +29,12 @@ A sweep file (see docs/SWEEPS.md and miclic/scenarios/sweep_default.toml):
     batch_size = 500
     arch = "cpu"
 
-    [envelope]
-    max_peak_tension_N = 15000.0
+    [envelope]                          # limits and objective (sweeps.definition.EnvelopeSpec)
+    objective = "laydown_far_m"
+    max_peak_tension_powered_N = 15000.0
+    max_peak_arrest_force_N = 100000.0
     max_abs_aoa_deg = 10.0
+    min_laydown_straightness = 0.9
 
 Everything is checked here, before any simulation runs: unknown keys, empty axes, wrong types,
 and every axis value against the base scenario (through `miclic.loader.set_value`). Errors are
@@ -73,30 +76,70 @@ FINGERPRINT_FIELDS = ("the resolved base scenario (based_on chain, [set], --set,
 MAX_RUNS = 50_000_000
 
 
+#: The shipped envelope limits and where each comes from (docs/SWEEPS.md repeats this table).
+LIMIT_SOURCES = {
+    "max_peak_tension_powered_N": "the paper's worst powered-phase load: case 2's tension jumps to about 15 kN, "
+                                  "which the paper warns 'may cause wire fracture'; no rating of the bridle is given",
+    "max_peak_arrest_force_N": "the order of the breaking load of the 20 mm arresting rope (makers' tables give "
+                               "about 80-100 kN for nylon of that size), no safety factor; set your rope's rating",
+    "max_abs_aoa_deg": "a placeholder for a stable (untumbling) powered flight; the paper shows the angle of "
+                       "attack (its Fig. 5) but gives no limit",
+    "min_laydown_straightness": "the project's placeholder: the charge's end points at least 90 % of its length "
+                                "apart, so the cleared lane is not much shorter than the charge",
+}
+#: Keys of the version-2 envelope and what replaced them (a one-line error names the new ones).
+REPLACED_ENVELOPE_KEYS = {
+    "max_peak_tension_N": "max_peak_tension_powered_N (the bridle's load while the motor burns) and "
+                          "max_peak_arrest_force_N (the arresting rope's load)",
+}
+
+
 @dataclass(frozen=True)
 class EnvelopeSpec:
-    """What the envelope tables and figures are made of (all keys are sweep columns).
+    """What the envelope tables and figures are made of (x, y, by are sweep columns).
 
-    `x` is the axis the best value is searched on (elevation), `y` the other heatmap axis
-    (explosive linear mass), `by` the axis that makes one figure per value (thrust profile).
-    A design is feasible when its status is 'ok', its peak tension is at most
-    `max_peak_tension_N` and its powered-flight angle of attack at most `max_abs_aoa_deg`.
+    `x` is the axis the optimum is searched on (elevation), `y` the other heatmap axis
+    (explosive linear mass), `by` the axis that makes one panel per value (thrust profile).
+    A design is feasible when its run landed (status 'ok') and every constraint holds:
+    the line fully deployed (`require_full_deployment`), the arresting rope intact
+    (`require_rope_intact`), the powered-phase peak tension <= `max_peak_tension_powered_N`,
+    the peak arrest force <= `max_peak_arrest_force_N` (no arrest: no force), the powered
+    |angle of attack| <= `max_abs_aoa_deg` and the lay-down straightness >=
+    `min_laydown_straightness`. The optimum maximises (`sense = "max"`) or minimises
+    `objective` over the feasible runs. LIMIT_SOURCES says where the defaults come from.
     """
 
     x: str = "launch.elevation_deg"
     y: str = "line.sections[0].linear_mass"
     by: str = "thrust"
-    objective: str = "range_m"
-    max_peak_tension_N: float = 15_000.0  # the paper's worst case (case 2's jump to 15 kN, "may cause wire fracture")
-    max_abs_aoa_deg: float = 10.0  # a placeholder limit for a stable (untumbling) powered flight
-    quantities: tuple[str, ...] = ("range_m", "flight_time_s", "peak_tension_N")
+    objective: str = "laydown_far_m"  # how far downrange the cleared lane reaches, m
+    sense: str = "max"
+    require_full_deployment: bool = True
+    require_rope_intact: bool = True
+    max_peak_tension_powered_N: float = 15_000.0
+    max_peak_arrest_force_N: float = 100_000.0
+    max_abs_aoa_deg: float = 10.0
+    min_laydown_straightness: float = 0.9
+    quantities: tuple[str, ...] = ("range_m", "flight_time_s", "peak_tension_N", "peak_tension_powered_N",
+                                   "peak_arrest_force_N", "laydown_near_m", "laydown_far_m", "laydown_straightness",
+                                   "full_deployment_time_s")
 
     def __post_init__(self):
-        for name in ("max_peak_tension_N", "max_abs_aoa_deg"):
+        for name in ("max_peak_tension_powered_N", "max_peak_arrest_force_N", "max_abs_aoa_deg"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0 or math.isnan(value):
                 raise ScenarioError(f"envelope.{name} = {value!r} is invalid: must be a number > 0 (inf for no limit)")
             object.__setattr__(self, name, float(value))
+        s = self.min_laydown_straightness
+        if isinstance(s, bool) or not isinstance(s, (int, float)) or not 0.0 <= s <= 1.0:
+            raise ScenarioError(f"envelope.min_laydown_straightness = {s!r} is invalid: must be a number between 0 "
+                                "and 1 (0: no limit; 1: laid perfectly straight)")
+        object.__setattr__(self, "min_laydown_straightness", float(s))
+        for name in ("require_full_deployment", "require_rope_intact"):
+            if not isinstance(getattr(self, name), bool):
+                raise ScenarioError(f"envelope.{name} = {getattr(self, name)!r} is invalid: must be true or false")
+        if self.sense not in ("max", "min"):
+            raise ScenarioError(f"envelope.sense = {self.sense!r} is invalid: must be 'max' or 'min' (of the objective)")
         for name in ("x", "y", "by", "objective"):
             value = getattr(self, name)
             if not isinstance(value, str) or not value:
@@ -104,10 +147,12 @@ class EnvelopeSpec:
         q = self.quantities
         if isinstance(q, str) or not isinstance(q, (list, tuple)) or not q or not all(isinstance(s, str) for s in q):
             raise ScenarioError(f"envelope.quantities = {q!r} is invalid: must be a non-empty list of summary keys")
-        bad = [s for s in (*q, self.objective) if s not in miclic.SUMMARY_KEYS or s == "status"]
-        if bad:
-            raise ScenarioError(f"envelope.quantities = {bad[0]!r} is invalid: must be numeric summary keys, "
-                                f"one of {', '.join(k for k in miclic.SUMMARY_KEYS if k != 'status')}")
+        numeric = [k for k in miclic.SUMMARY_KEYS if k not in ("status", "arrest_broken")]
+        for name, keys in (("objective", [self.objective]), ("quantities", list(q))):
+            bad = [k for k in keys if k not in numeric]
+            if bad:
+                raise ScenarioError(f"envelope.{name} = {bad[0]!r} is invalid: must be a numeric summary key, "
+                                    f"one of {', '.join(numeric)}")
         object.__setattr__(self, "quantities", tuple(q))
 
 
@@ -318,6 +363,8 @@ def sweep_from_dict(data: Mapping[str, Any], *, source_path: Path | None = None,
     # envelope settings
     env_spec = data.get("envelope", {})
     _expect(isinstance(env_spec, Mapping), "envelope", env_spec, f"a table with {', '.join(ENVELOPE_KEYS)}")
+    for old, new in REPLACED_ENVELOPE_KEYS.items():
+        _expect(old not in env_spec, f"envelope.{old}", env_spec.get(old), f"left out: model version 3 replaced it by {new}")
     _reject_unknown(env_spec, ENVELOPE_KEYS, "envelope")
     envelope = EnvelopeSpec(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in env_spec.items()})
     for name_, col in (("x", envelope.x), ("y", envelope.y), ("by", envelope.by)):

@@ -1,10 +1,12 @@
 """The design envelope, computed from a stored results table alone (no simulation here).
 
 For each thrust profile (`by`), over elevation (`x`) x explosive linear mass (`y`):
+- `constraints`: per run, which of the envelope's constraints hold (sweeps.definition.EnvelopeSpec),
+- `feasible`: all of them,
 - `quantity_grid`: a quantity as a y-by-x table (NaN where the run did not end with status 'ok'),
-- `best_designs`: per (profile, linear mass), the elevation that maximises the range among the
-  feasible runs: status 'ok', peak tension <= `max_peak_tension_N`, powered-flight angle of
-  attack <= `max_abs_aoa_deg` (sweeps.definition.EnvelopeSpec holds the defaults),
+- `best_designs`: per (profile, linear mass), the feasible elevation that optimises the objective,
+  with `limited_by` (the binding constraint) and `at_bound` (an optimum on the edge of a swept
+  axis, which is not an interior optimum: the axis should be extended),
 - `profile_summary`: per profile, the best feasible design over all linear masses,
 - `markdown_table`: any of these as a pipe table a report can paste.
 """
@@ -21,22 +23,56 @@ from miclic import ScenarioError
 from .definition import EnvelopeSpec
 
 TENSION = "peak_tension_N"
+POWERED = "peak_tension_powered_N"
+ARREST = "peak_arrest_force_N"
 AOA = "max_abs_aoa_powered_deg"
+STRAIGHT = "laydown_straightness"
+DEPLOYED = "full_deployment_time_s"
+BROKEN = "arrest_broken"
+
+#: Constraint name -> what it means (the order is the order limited_by lists them in).
+CONSTRAINTS = {
+    "landed": "the run ended normally (status 'ok')",
+    "deployed": "the line fully deployed",
+    "rope_intact": "the arresting rope did not break",
+    "powered_tension": "peak tension while powered <= max_peak_tension_powered_N",
+    "arrest_force": "peak arrest force <= max_peak_arrest_force_N",
+    "aoa": "max |angle of attack| while powered <= max_abs_aoa_deg",
+    "straightness": "lay-down straightness >= min_laydown_straightness",
+}
+#: Short axis names for the notes ("at the lower bound of elevation").
+AXIS_NAMES = {"launch.elevation_deg": "elevation", "line.sections[0].linear_mass": "explosive linear mass"}
 
 
 def check_columns(df: pd.DataFrame, spec: EnvelopeSpec) -> None:
-    needed = [spec.x, spec.y, spec.by, "status", spec.objective, TENSION, AOA, *spec.quantities]
+    needed = [spec.x, spec.y, spec.by, "status", spec.objective, POWERED, ARREST, AOA, STRAIGHT, DEPLOYED, BROKEN,
+              *spec.quantities]
     missing = [c for c in dict.fromkeys(needed) if c not in df.columns]
     if missing:
         have = ", ".join(c for c in df.columns if c not in ("sim_id", "error"))
         raise ScenarioError(f"envelope columns {missing} are invalid: not in the results table (it has {have}); "
-                            "set [envelope] x, y, by to axis keys of the sweep")
+                            "set [envelope] x, y, by to axis keys of the sweep (a table of model version 2 "
+                            "lacks the version-3 outputs: re-run the sweep)")
+
+
+def constraints(df: pd.DataFrame, spec: EnvelopeSpec) -> pd.DataFrame:
+    """One boolean column per constraint (CONSTRAINTS), True where it holds. A NaN output fails
+    its limit (unknown is not safe), except the arrest force, which is NaN when there is no rope."""
+    out = pd.DataFrame(index=df.index)
+    out["landed"] = df["status"] == "ok"
+    out["deployed"] = df[DEPLOYED].notna() if spec.require_full_deployment else True
+    broken = df[BROKEN].astype("boolean").fillna(False).astype(bool)
+    out["rope_intact"] = ~broken if spec.require_rope_intact else True
+    out["powered_tension"] = df[POWERED] <= spec.max_peak_tension_powered_N
+    out["arrest_force"] = ~(df[ARREST] > spec.max_peak_arrest_force_N)
+    out["aoa"] = df[AOA].abs() <= spec.max_abs_aoa_deg
+    out["straightness"] = (df[STRAIGHT] >= spec.min_laydown_straightness) if spec.min_laydown_straightness > 0 else True
+    return out[list(CONSTRAINTS)].astype(bool)
 
 
 def feasible(df: pd.DataFrame, spec: EnvelopeSpec) -> pd.Series:
-    """Runs that landed ('ok') within the tension and angle-of-attack limits."""
-    return ((df["status"] == "ok") & (df[TENSION] <= spec.max_peak_tension_N)
-            & (df[AOA].abs() <= spec.max_abs_aoa_deg))
+    """Runs for which every constraint holds."""
+    return constraints(df, spec).all(axis=1)
 
 
 def profiles(df: pd.DataFrame, spec: EnvelopeSpec) -> list:
@@ -47,68 +83,123 @@ def profiles(df: pd.DataFrame, spec: EnvelopeSpec) -> list:
 def quantity_grid(df: pd.DataFrame, quantity: str, spec: EnvelopeSpec, profile) -> pd.DataFrame:
     """quantity over y (rows, ascending) x x (columns, ascending) for one profile; NaN unless 'ok'."""
     sub = df[df[spec.by] == profile]
-    values = sub[quantity].where(sub["status"] == "ok")
+    values = pd.to_numeric(sub[quantity], errors="coerce").where(sub["status"] == "ok")
     grid = pd.DataFrame({spec.y: sub[spec.y], spec.x: sub[spec.x], quantity: values}).pivot_table(
         index=spec.y, columns=spec.x, values=quantity, aggfunc="mean", dropna=False)
     return grid.sort_index().sort_index(axis=1)
 
 
-def best_designs(df: pd.DataFrame, spec: EnvelopeSpec) -> pd.DataFrame:
-    """Per (profile, linear mass): the feasible elevation of largest range, and its outputs.
+def _best_index(values: pd.Series, sense: str):
+    """Index of the best finite value (max or min), None if there is none."""
+    v = pd.to_numeric(values, errors="coerce").dropna()
+    if v.empty:
+        return None
+    return v.idxmax() if sense == "max" else v.idxmin()
 
-    Columns: by, y, `best_<x>`, the objective and the other outputs there, `n_feasible` and
-    `n_runs` (runs at that profile and mass), `limited_by` (what rules out the unconstrained
-    optimum: '' if it is feasible, else 'tension', 'aoa', 'status' or a combination).
+
+def _better(a: float, b: float, sense: str) -> bool:
+    """a better than b by more than rounding (b NaN: any finite a is better)."""
+    if not math.isfinite(a):
+        return False
+    if not math.isfinite(b):
+        return True
+    tol = 1e-9 * max(abs(a), abs(b), 1.0)
+    return a > b + tol if sense == "max" else a < b - tol
+
+
+def binding(group: pd.DataFrame, sat: pd.DataFrame, spec: EnvelopeSpec) -> str:
+    """The constraint(s) that bind in this group: those whose relaxation alone gives a better
+    objective than the feasible optimum ('+'-joined). If none binds alone but the unconstrained
+    optimum is infeasible, the ones it violates, joined. '' when the unconstrained optimum is
+    feasible; 'no_finite_objective' when no run has one."""
+    obj = pd.to_numeric(group[spec.objective], errors="coerce")
+    if obj.notna().sum() == 0:
+        return "no_finite_objective"
+    ok = sat.all(axis=1)
+    i_best = _best_index(obj[ok], spec.sense)
+    best = float(obj[i_best]) if i_best is not None else math.nan
+    i_free = _best_index(obj, spec.sense)
+    if ok[i_free] or not _better(float(obj[i_free]), best, spec.sense):
+        return ""
+    names = []
+    for c in CONSTRAINTS:
+        i = _best_index(obj[sat.drop(columns=c).all(axis=1)], spec.sense)
+        if i is not None and _better(float(obj[i]), best, spec.sense):
+            names.append(c)
+    if not names:
+        names = [c for c in CONSTRAINTS if not sat.loc[i_free, c]]
+    return "+".join(names)
+
+
+def axis_bound(value, values, name: str) -> str:
+    """'lower' or 'upper' when `value` is the smallest or largest of the swept `values`, else ''."""
+    vs = sorted(set(float(v) for v in values))
+    if len(vs) < 2 or value is None or not math.isfinite(float(value)):
+        return ""
+    return "lower" if float(value) == vs[0] else "upper" if float(value) == vs[-1] else ""
+
+
+def bound_note(bounds: dict[str, str]) -> str:
+    """'at the lower bound of elevation: extend the axis' for each axis the optimum sits on the edge of."""
+    parts = [f"at the {b} bound of {AXIS_NAMES.get(k, k)}" for k, b in bounds.items() if b]
+    return "; ".join(parts) + (": extend the axis" if len(parts) == 1 else ": extend the axes") if parts else ""
+
+
+def best_designs(df: pd.DataFrame, spec: EnvelopeSpec) -> pd.DataFrame:
+    """Per (profile, linear mass): the feasible elevation with the best objective, and its outputs.
+
+    Columns: by, y, `best_<x>`, the objective and the other quantities there, `n_feasible` and
+    `n_runs` (runs at that profile and mass), `limited_by` (the binding constraint, see
+    `binding`), `at_bound` ('lower'/'upper' when the optimum is at the edge of the swept x axis:
+    then the sweep has not found an interior optimum) and `note` (the same in words).
     """
     check_columns(df, spec)
-    ok = feasible(df, spec)
+    sat = constraints(df, spec)
+    ok = sat.all(axis=1)
+    xs = df[spec.x].unique()
+    bx = f"best_{spec.x}"
+    outs = list(dict.fromkeys([spec.objective, *spec.quantities, AOA]))
     rows = []
-    outs = list(dict.fromkeys([spec.objective, "flight_time_s", TENSION, AOA]))
     for profile in profiles(df, spec):
         sub = df[df[spec.by] == profile]
         for y in sorted(sub[spec.y].unique()):
             group = sub[sub[spec.y] == y]
-            fe = group[ok.loc[group.index]]
             row = {spec.by: profile, spec.y: y}
-            if len(fe) and fe[spec.objective].notna().any():
-                best = fe.loc[fe[spec.objective].idxmax()]
-                row[f"best_{spec.x}"] = best[spec.x]
+            i = _best_index(group[spec.objective][ok.loc[group.index]], spec.sense)
+            if i is not None:
+                best = group.loc[i]
+                row[bx] = best[spec.x]
                 row.update({k: best[k] for k in outs})
             else:
-                row[f"best_{spec.x}"] = math.nan
+                row[bx] = math.nan
                 row.update({k: math.nan for k in outs})
-            row["n_feasible"] = int(len(fe))
+            row["n_feasible"] = int(ok.loc[group.index].sum())
             row["n_runs"] = int(len(group))
-            row["limited_by"] = _limited_by(group, spec)
+            row["limited_by"] = binding(group, sat.loc[group.index], spec)
+            row["at_bound"] = axis_bound(row[bx], xs, spec.x) if i is not None else ""
+            row["note"] = bound_note({spec.x: row["at_bound"]})
             rows.append(row)
     return pd.DataFrame(rows)
 
 
-def _limited_by(group: pd.DataFrame, spec: EnvelopeSpec) -> str:
-    """Why the largest-range run of the group (any status 'ok') is not feasible, '' if it is."""
-    landed = group[group["status"] == "ok"]
-    if landed.empty or landed[spec.objective].isna().all():
-        return "status"
-    top = landed.loc[landed[spec.objective].idxmax()]
-    why = []
-    if not top[TENSION] <= spec.max_peak_tension_N:
-        why.append("tension")
-    if not abs(top[AOA]) <= spec.max_abs_aoa_deg:
-        why.append("aoa")
-    return "+".join(why)
-
-
-def profile_summary(best: pd.DataFrame, spec: EnvelopeSpec) -> pd.DataFrame:
-    """Per profile: the best feasible design over all linear masses and how many masses have one."""
+def profile_summary(best: pd.DataFrame, spec: EnvelopeSpec, df: pd.DataFrame | None = None) -> pd.DataFrame:
+    """Per profile: the best feasible design over all linear masses, how many masses have one,
+    and whether it sits on the edge of a swept axis (x from the table, y from `df` or `best`)."""
     rows = []
     bx = f"best_{spec.x}"
+    ys = (df if df is not None else best)[spec.y].unique()
     for profile, group in best.groupby(spec.by, sort=False):
         have = group[group[bx].notna()]
         row = {spec.by: profile, "masses_with_feasible_design": int(len(have)), "masses": int(len(group))}
-        if len(have):
-            top = have.loc[have[spec.objective].idxmax()]
-            row.update({spec.y: top[spec.y], bx: top[bx], spec.objective: top[spec.objective],
-                        TENSION: top[TENSION], AOA: top[AOA]})
+        i = _best_index(have[spec.objective], spec.sense) if len(have) else None
+        if i is not None:
+            top = have.loc[i]
+            row.update({spec.y: top[spec.y], bx: top[bx], spec.objective: top[spec.objective]})
+            row.update({k: top[k] for k in (POWERED, ARREST, AOA, STRAIGHT) if k in top.index})
+            row["limited_by"] = top["limited_by"]
+            bounds = {spec.x: top["at_bound"], spec.y: axis_bound(top[spec.y], ys, spec.y)}
+            row["at_bound"] = "+".join(f"{b} {AXIS_NAMES.get(k, k)}" for k, b in bounds.items() if b)
+            row["note"] = bound_note(bounds)
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -124,7 +215,7 @@ def markdown_table(df: pd.DataFrame, digits: int = 4, units: dict[str, str] | No
 
 
 def _fmt(v, digits: int) -> str:
-    if v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NA:
+    if v is None or v is pd.NA or (isinstance(v, (float, np.floating)) and math.isnan(v)):
         return "-"
     if isinstance(v, (float, np.floating)):
         return f"{v:.{digits}g}" if abs(v) < 10 ** digits else f"{v:.0f}"

@@ -3,8 +3,9 @@
     envelope/best_designs.csv|md     best feasible elevation per (profile, linear mass)
     envelope/profile_summary.csv|md  best feasible design per profile
     envelope/<quantity>.csv          the quantity as a (profile, linear mass) x elevation table
-    figures/sweep_<quantity>.png     heatmaps per profile with the feasible region
-    figures/sweep_best_designs.png   best elevation and its range against linear mass
+    figures/sweep_<quantity>.png     heatmaps per profile, infeasible designs hatched
+    figures/sweep_best_designs.png   best elevation and the objective there against linear mass
+    figures/sweep_laydown.png        where the explosive section lies against elevation
 """
 
 from __future__ import annotations
@@ -18,8 +19,10 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 from .definition import EnvelopeSpec
-from .envelope import best_designs, check_columns, markdown_table, profile_summary, profiles, quantity_grid
-from .plots import plot_best_designs, plot_quantity_maps
+from .definition import LIMIT_SOURCES
+from .envelope import (CONSTRAINTS, best_designs, check_columns, markdown_table, profile_summary, profiles,
+                       quantity_grid)
+from .plots import limits_text, plot_best_designs, plot_laydown, plot_quantity_maps
 from .storage import read_results
 
 log = logging.getLogger(__name__)
@@ -36,10 +39,12 @@ def envelope_spec_from_metadata(meta: dict[str, Any], **overrides) -> EnvelopeSp
 
 
 def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec: EnvelopeSpec | None = None,
-                   units: dict[str, str] | None = None, **overrides) -> dict[str, Path]:
+                   units: dict[str, str] | None = None, figures: bool = True, **overrides) -> dict[str, Path]:
     """Write the envelope tables and figures of a results table (or a stored results.parquet).
 
-    units: column -> unit for the table headers (a stored table carries its own)."""
+    units: column -> unit for the table headers (a stored table carries its own).
+    figures: False writes the tables only. overrides: EnvelopeSpec fields (limits, objective)."""
+    draw = figures
     meta: dict[str, Any] = {}
     if isinstance(results, pd.DataFrame):
         df = results
@@ -54,19 +59,25 @@ def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec
     out_dir = Path(out_dir)
     tables, figures = out_dir / "envelope", out_dir / "figures"
     tables.mkdir(parents=True, exist_ok=True)
-    figures.mkdir(parents=True, exist_ok=True)
+    if draw:
+        figures.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}
 
     best = best_designs(df, spec)
-    summary = profile_summary(best, spec)
+    summary = profile_summary(best, spec, df)
     bx = f"best_{spec.x}"
     units = {**units, bx: units.get(spec.x, "deg" if spec.x.endswith("_deg") else "")}
-    limits = (f"Feasible: status 'ok', peak tension <= {spec.max_peak_tension_N:g} N, "
-              f"max |angle of attack| while powered <= {spec.max_abs_aoa_deg:g} deg; objective: maximum {spec.objective}.")
+    header = (f"{limits_text(spec)}; status 'ok'. Objective: {spec.sense} {spec.objective}.\n\n"
+              "`limited_by`: the constraint whose relaxation alone gives a better objective (the binding one; "
+              "'' when the unconstrained optimum is feasible). `at_bound`: the optimum is on the edge of a swept "
+              "axis, so it is not an interior optimum: extend that axis.\n\n"
+              "Constraints: " + "; ".join(f"`{k}`: {v}" for k, v in CONSTRAINTS.items()) + ".\n\n"
+              "Where the limits come from: " + "; ".join(f"`{k}` = {getattr(spec, k):g}: {v}"
+                                                          for k, v in LIMIT_SOURCES.items()) + ".")
     for name, table, title in (("best_designs", best, "Best feasible elevation per profile and linear mass"),
                                ("profile_summary", summary, "Best feasible design per profile")):
         table.to_csv(tables / f"{name}.csv", index=False)
-        (tables / f"{name}.md").write_text(f"### {title}\n\n{limits}\n\n{markdown_table(table, units=units)}",
+        (tables / f"{name}.md").write_text(f"### {title}\n\n{header}\n\n{markdown_table(table, units=units)}",
                                            encoding="utf-8")
         paths[f"{name}.csv"] = tables / f"{name}.csv"
         paths[f"{name}.md"] = tables / f"{name}.md"
@@ -81,11 +92,19 @@ def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec
         wide.columns = [str(c) for c in wide.columns]
         wide.to_csv(tables / f"{q}.csv", index=False)
         paths[f"{q}.csv"] = tables / f"{q}.csv"
+        if not draw:
+            continue
         fig = plot_quantity_maps(df, q, spec, best=best, path=figures / f"sweep_{q}.png")
         plt.close(fig)
         paths[f"sweep_{q}.png"] = figures / f"sweep_{q}.png"
+    if not draw:
+        log.info("envelope: %d tables in %s", len(paths), out_dir)
+        return paths
     fig = plot_best_designs(best, spec, path=figures / "sweep_best_designs.png")
     plt.close(fig)
     paths["sweep_best_designs.png"] = figures / "sweep_best_designs.png"
+    fig = plot_laydown(df, spec, path=figures / "sweep_laydown.png")
+    plt.close(fig)
+    paths["sweep_laydown.png"] = figures / "sweep_laydown.png"
     log.info("envelope: %d tables and figures in %s", len(paths), out_dir)
     return paths

@@ -1,8 +1,10 @@
 """Envelope tables and figures from a stored results table alone (no solver involved): a table
-with known optima is written as Parquet the way a sweep writes it, read back, and checked."""
+with known optima and known binding constraints is written as Parquet the way a sweep writes it,
+read back, and checked against what the formulas below give by hand."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import textwrap
 
@@ -15,7 +17,9 @@ from miclic import ScenarioError
 from miclic.outputs import SUMMARY_KEYS
 from sweeps import storage
 from sweeps.definition import EnvelopeSpec
-from sweeps.envelope import best_designs, feasible, markdown_table, profile_summary, quantity_grid
+from sweeps.envelope import (axis_bound, best_designs, constraints, feasible, markdown_table, profile_summary,
+                             quantity_grid)
+from sweeps.plots import plot_laydown, plot_quantity_maps
 from sweeps.runner import assemble_rows
 
 X, Y, BY = "launch.elevation_deg", "line.sections[0].linear_mass", "thrust"
@@ -26,7 +30,7 @@ def synthetic_definition(tmp_path):
     path = tmp_path / "env.toml"
     path.write_text(textwrap.dedent("""
         name = "envelope-test"
-        base = "paper_2019"
+        base = "baseline"
         [[axes]]
         key = "thrust"
         values = ["neutral", "regressive"]
@@ -37,28 +41,46 @@ def synthetic_definition(tmp_path):
         key = "line.sections[0].linear_mass"
         values = [5.0, 7.0, 9.0]
         [envelope]
-        max_peak_tension_N = 12000.0
+        max_peak_tension_powered_N = 12000.0
+        max_peak_arrest_force_N = 90000.0
         max_abs_aoa_deg = 10.0
         """))
     return sweeps.load_sweep(path)
 
 
 def synthetic_summary(table: pd.DataFrame) -> pd.DataFrame:
-    """Known physics-free outputs: range peaks at 45 deg, tension grows with elevation and mass."""
-    e = table[X].to_numpy()
-    lam = table[Y].to_numpy()
+    """Known physics-free outputs whose optima and binding constraints follow by hand:
+    lay-down far end peaks at 45 deg (a small tilt breaks the 40/50 tie); powered tension
+    1000 lam (1 + e/60) <= 12 kN holds for e <= 84 (lam 5), e <= 42.9 (lam 7), e <= 20 (lam 9);
+    neutral AoA 8 + (e - 20)/10 <= 10 for e <= 40; regressive arrest force 50 kN + 1 kN/deg
+    <= 90 kN for e <= 40; (60 deg, 5 kg/m) did not land; at (60 deg, 9 kg/m) the line never
+    fully deployed; the neutral profile's rope broke at (20 deg, 9 kg/m)."""
+    e = table[X].to_numpy(float)
+    lam = table[Y].to_numpy(float)
     reg = (table[BY] == PROFILES[1]).to_numpy()
     out = pd.DataFrame({k: np.full(len(table), np.nan) for k in SUMMARY_KEYS})
-    out["status"] = "ok"
-    out["range_m"] = 150.0 * np.sin(np.radians(2 * e)) * (7.0 / lam) * np.where(reg, 1.1, 1.0)
+    out["status"] = np.where((e == 60) & (lam == 5.0), "t_max", "ok")
+    far = (100.0 + 60.0 * np.sin(np.radians(2 * e)) + 0.1 * e) * (7.0 / lam) * np.where(reg, 1.1, 1.0)
+    deployed = ~((e == 60) & (lam == 9.0))
+    out["full_deployment_time_s"] = np.where(deployed, 3.0, np.nan)
+    out["laydown_far_m"] = np.where(deployed, far, np.nan)
+    out["laydown_straightness"] = np.where(deployed, 0.95, np.nan)
+    out["laydown_near_m"] = out["laydown_far_m"] - 95.0
+    out["range_m"] = far + 10.0
     out["flight_time_s"] = 6.0 * np.sin(np.radians(e))
-    out["peak_tension_N"] = 1000.0 * lam * (1.0 + e / 60.0)  # 12 kN limit: at 9 kg/m only e <= 20
-    out["max_abs_aoa_powered_deg"] = np.where(reg, 5.0, 8.0 + (e - 20.0) / 10.0)  # neutral: e <= 40
-    out.loc[(e == 60) & (lam == 5.0), "status"] = "t_max"
+    out["peak_tension_powered_N"] = 1000.0 * lam * (1.0 + e / 60.0)
+    out["peak_tension_N"] = out["peak_tension_powered_N"] * 2.0
+    out["peak_arrest_force_N"] = np.where(deployed, np.where(reg, 50e3 + 1e3 * e, 40e3), np.nan)
+    out["arrest_broken"] = (~reg) & (e == 20) & (lam == 9.0)
+    out["max_abs_aoa_powered_deg"] = np.where(reg, 5.0, 8.0 + (e - 20.0) / 10.0)
     out["end_time_s"] = out["flight_time_s"]
     out["segments_at_burnout"] = 98
-    out["segments_deployed"] = 150
+    out["segments_deployed"] = np.where(deployed, 150, 140)
     return out
+
+
+def far(e, lam, reg):
+    return (100.0 + 60.0 * math.sin(math.radians(2 * e)) + 0.1 * e) * 7.0 / lam * (1.1 if reg else 1.0)
 
 
 @pytest.fixture
@@ -73,64 +95,140 @@ def stored(tmp_path):
     return defn, out
 
 
-def test_best_elevation_per_profile_and_mass_from_the_stored_table(stored):
+SPEC = EnvelopeSpec(max_peak_tension_powered_N=12000.0, max_peak_arrest_force_N=90000.0, max_abs_aoa_deg=10.0)
+
+
+def test_best_design_and_binding_constraint_per_profile_and_mass(stored):
     defn, out = stored
     df, meta = storage.read_results(out / "results.parquet")
-    assert meta["version"] and meta["units"]["peak_tension_N"] == "N" and meta["units"][Y] == "kg/m"
-    spec = EnvelopeSpec(max_peak_tension_N=12000.0, max_abs_aoa_deg=10.0)
-    best = best_designs(df, spec).set_index([BY, Y])
+    assert meta["version"] and meta["units"]["peak_arrest_force_N"] == "N" and meta["units"][Y] == "kg/m"
+    best = best_designs(df, SPEC).set_index([BY, Y])
     col = f"best_{X}"
-    # regressive: AoA never binds; tension 1000 lam (1 + e/60) <= 12000
-    assert best.loc[(PROFILES[1], 5.0), col] == 45.0 and best.loc[(PROFILES[1], 5.0), "limited_by"] == ""
-    assert best.loc[(PROFILES[1], 7.0), col] == 40.0  # 7000 (1 + 45/60) = 12250 N > 12000 N at 45 deg
-    assert best.loc[(PROFILES[1], 7.0), "limited_by"] == "tension"
-    assert best.loc[(PROFILES[1], 9.0), col] == 20.0 and best.loc[(PROFILES[1], 9.0), "limited_by"] == "tension"
-    # neutral: AoA 8 + (e - 20)/10 <= 10 -> e <= 40
-    assert best.loc[(PROFILES[0], 5.0), col] == 40.0 and best.loc[(PROFILES[0], 5.0), "limited_by"] == "aoa"
-    assert best.loc[(PROFILES[0], 9.0), col] == 20.0
-    assert best.loc[(PROFILES[0], 9.0), "limited_by"] == "tension+aoa"
+    expect = {  # (profile, mass): best elevation, limited_by, at_bound
+        (PROFILES[1], 5.0): (40.0, "arrest_force", ""),
+        (PROFILES[1], 7.0): (40.0, "powered_tension+arrest_force", ""),  # neither binds alone: both at 45 deg
+        (PROFILES[1], 9.0): (20.0, "powered_tension", "lower"),
+        (PROFILES[0], 5.0): (40.0, "aoa", ""),
+        (PROFILES[0], 7.0): (40.0, "powered_tension+aoa", ""),
+        (PROFILES[0], 9.0): (math.nan, "rope_intact+powered_tension", ""),  # 20 deg broke the rope, 25+ too tense
+    }
+    for key, (e, why, bound) in expect.items():
+        row = best.loc[key]
+        assert (math.isnan(e) and math.isnan(row[col])) or row[col] == e, key
+        assert row["limited_by"] == why and row["at_bound"] == bound, (key, row["limited_by"], row["at_bound"])
+    assert best.loc[(PROFILES[1], 9.0), "note"] == "at the lower bound of elevation: extend the axis"
     r = best.loc[(PROFILES[0], 5.0)]
-    assert r["range_m"] == pytest.approx(150.0 * math.sin(math.radians(80)) * 7 / 5)
-    assert r["n_runs"] == 9 and r["n_feasible"] == 5
+    assert r["laydown_far_m"] == pytest.approx(far(40, 5.0, False))
+    assert r["n_runs"] == 9 and r["n_feasible"] == 5  # 20-40 deg; 60 deg did not land
+    assert best.loc[(PROFILES[0], 9.0), "n_feasible"] == 0
 
 
-def test_best_designs_recomputes_with_other_limits_and_reports_none_feasible(stored):
+def test_each_constraint_and_the_profile_summary_flags_an_edge(stored):
     _, out = stored
     df, _ = storage.read_results(out)
-    loose = best_designs(df, EnvelopeSpec(max_peak_tension_N=math.inf, max_abs_aoa_deg=math.inf))
-    assert set(loose[f"best_{X}"]) == {45.0}
-    none = best_designs(df, EnvelopeSpec(max_peak_tension_N=1.0))
+    sat = constraints(df, SPEC)
+    at = lambda p, e, lam: sat[(df[BY] == p) & (df[X] == e) & (df[Y] == lam)].iloc[0]
+    assert not at(PROFILES[0], 60, 5.0)["landed"] and not at(PROFILES[0], 60, 9.0)["deployed"]
+    assert not at(PROFILES[0], 20, 9.0)["rope_intact"] and at(PROFILES[1], 20, 9.0)["rope_intact"]
+    assert at(PROFILES[0], 60, 9.0)["arrest_force"]  # no rope load recorded (NaN): not a violation
+    assert not at(PROFILES[1], 45, 5.0)["arrest_force"] and not at(PROFILES[0], 45, 5.0)["aoa"]
+    summary = profile_summary(best_designs(df, SPEC), SPEC, df).set_index(BY)
+    # the lightest charge flies furthest: the optimum over masses is on the edge of the mass axis
+    assert summary.loc[PROFILES[1], Y] == 5.0 and summary.loc[PROFILES[1], f"best_{X}"] == 40.0
+    assert summary.loc[PROFILES[1], "at_bound"] == "lower explosive linear mass"
+    assert summary.loc[PROFILES[1], "note"] == "at the lower bound of explosive linear mass: extend the axis"
+    assert axis_bound(60.0, [20.0, 40.0, 60.0], X) == "upper" and axis_bound(40.0, [20.0, 40.0, 60.0], X) == ""
+
+
+def test_other_limits_objective_and_sense(stored):
+    _, out = stored
+    df, _ = storage.read_results(out)
+    loose = EnvelopeSpec(max_peak_tension_powered_N=math.inf, max_peak_arrest_force_N=math.inf,
+                         max_abs_aoa_deg=math.inf, min_laydown_straightness=0.0)
+    assert set(best_designs(df, loose)[f"best_{X}"]) == {45.0}
+    assert set(best_designs(df, loose)["limited_by"]) == {""}
+    # straightness 1 - (e - 20)/200 >= 0.899 holds up to 40 deg: it binds
+    bent = df.assign(laydown_straightness=1.0 - (df[X] - 20.0) / 200.0)
+    spec = dataclasses.replace(loose, min_laydown_straightness=0.899)
+    best = best_designs(bent, spec)
+    assert set(best[f"best_{X}"]) == {40.0} and set(best["limited_by"]) == {"straightness"}
+    # minimising the flight time puts the optimum on the lower edge of elevation
+    quick = best_designs(df, dataclasses.replace(loose, objective="flight_time_s", sense="min"))
+    quick = quick.set_index([BY, Y])
+    broke = (PROFILES[0], 9.0)  # its rope broke at 20 deg: 25 deg is the feasible optimum, inside the axis
+    assert quick.loc[broke, f"best_{X}"] == 25.0 and quick.loc[broke, "at_bound"] == ""
+    rest = quick.drop(index=[broke])
+    assert set(rest[f"best_{X}"]) == {20.0} and set(rest["at_bound"]) == {"lower"}
+    none = best_designs(df, dataclasses.replace(SPEC, max_peak_tension_powered_N=1.0))
     assert none[f"best_{X}"].isna().all() and (none["n_feasible"] == 0).all()
-    summary = profile_summary(none, EnvelopeSpec(max_peak_tension_N=1.0))
-    assert list(summary["masses_with_feasible_design"]) == [0, 0]
+    assert list(profile_summary(none, SPEC)["masses_with_feasible_design"]) == [0, 0]
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"min_laydown_straightness": 1.5}, "envelope.min_laydown_straightness = 1.5 is invalid"),
+    ({"max_peak_arrest_force_N": 0}, "envelope.max_peak_arrest_force_N = 0 is invalid"),
+    ({"sense": "best"}, "envelope.sense = 'best' is invalid"),
+    ({"objective": "status"}, "envelope.objective = 'status' is invalid"),
+    ({"require_rope_intact": "yes"}, "envelope.require_rope_intact = 'yes' is invalid"),
+])
+def test_bad_envelope_settings_are_one_line(change, message):
+    with pytest.raises(ScenarioError, match=message.replace("(", r"\(")):
+        dataclasses.replace(SPEC, **change)
 
 
 def test_quantity_grid_blanks_runs_that_did_not_land(stored):
     _, out = stored
     df, _ = storage.read_results(out)
-    grid = quantity_grid(df, "range_m", EnvelopeSpec(), PROFILES[0])
+    grid = quantity_grid(df, "range_m", SPEC, PROFILES[0])
     assert list(grid.index) == [5.0, 7.0, 9.0] and list(grid.columns) == [20.0 + 5 * k for k in range(9)]
-    assert math.isnan(grid.loc[5.0, 60.0]) and grid.loc[7.0, 45.0] == pytest.approx(150.0)
-    ok = feasible(df, EnvelopeSpec())
-    assert not ok[(df[X] == 60) & (df[Y] == 5.0)].any()
+    assert math.isnan(grid.loc[5.0, 60.0]) and grid.loc[7.0, 45.0] == pytest.approx(far(45, 7.0, False) + 10)
+
+
+def test_maps_hatch_exactly_the_infeasible_cells_and_label_every_mark(stored):
+    _, out = stored
+    df, _ = storage.read_results(out)
+    best = best_designs(df, SPEC)
+    fig = plot_quantity_maps(df, "laydown_far_m", SPEC, best=best)
+    ok = feasible(df, SPEC)
+    for ax, prof in zip(fig.axes, PROFILES):
+        sub = df[df[BY] == prof]
+        landed = (sub["status"] == "ok") & sub["laydown_far_m"].notna()
+        expected = int((landed & ~ok.loc[sub.index]).sum())
+        hatched = sum(p.get_width() * p.get_height() for p in ax.patches if p.get_hatch()) / (5.0 * 2.0)
+        assert hatched == pytest.approx(expected), prof
+        assert expected > 0
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[0] == "infeasible (hatched)" and labels[1].startswith("no value: did not land")
+    assert any("edge of the elevation axis" in t for t in labels) and any("best feasible" in t for t in labels)
+    assert any("contour" in t for t in labels)
+    lay = plot_laydown(df, SPEC)
+    labels = [t.get_text() for t in lay.legends[0].get_texts()]
+    assert labels[:3] == ["explosive linear mass 5 kg/m", "explosive linear mass 7 kg/m",
+                          "explosive linear mass 9 kg/m"]
+    assert "faded bar: infeasible design" in labels and any("near to far end" in t for t in labels)
 
 
 def test_write_envelope_tables_and_figures_from_the_file(stored):
     _, out = stored
-    paths = sweeps.write_envelope(out / "results.parquet", out)  # limits from the stored [envelope]
-    for name in ("best_designs.csv", "best_designs.md", "profile_summary.md", "range_m.csv", "sweep_range_m.png",
-                 "sweep_flight_time_s.png", "sweep_peak_tension_N.png", "sweep_best_designs.png"):
+    # limits from the stored [envelope]; two of its maps (each figure takes seconds here)
+    paths = sweeps.write_envelope(out / "results.parquet", out, quantities=("laydown_far_m", "peak_arrest_force_N"))
+    for name in ("best_designs.csv", "best_designs.md", "profile_summary.md", "laydown_far_m.csv",
+                 "sweep_laydown_far_m.png", "sweep_peak_arrest_force_N.png", "sweep_laydown.png",
+                 "sweep_best_designs.png"):
         assert paths[name].is_file() and paths[name].stat().st_size > 0, name
     best = pd.read_csv(paths["best_designs.csv"])
-    assert len(best) == 6 and best[f"best_{X}"].tolist()[:3] == [40.0, 40.0, 20.0]
+    assert len(best) == 6 and best[f"best_{X}"].tolist()[:2] == [40.0, 40.0] and math.isnan(best[f"best_{X}"][2])
+    assert best["limited_by"].tolist()[:3] == ["aoa", "powered_tension+aoa", "rope_intact+powered_tension"]
     md = paths["best_designs.md"].read_text()
-    assert "peak tension <= 12000 N" in md and "| thrust | line.sections[0].linear_mass [kg/m] |" in md
-    wide = pd.read_csv(paths["peak_tension_N.csv"])
+    assert "arrest force <= 90 kN" in md and "| thrust | line.sections[0].linear_mass [kg/m] |" in md
+    assert "max_peak_arrest_force_N` = 9e+04" in md or "max_peak_arrest_force_N` = 90000" in md
+    wide = pd.read_csv(paths["peak_arrest_force_N.csv"])
     assert list(wide.columns[:3]) == [BY, Y, "20.0"] and len(wide) == 6
-    # CLI overrides of the limits
-    paths = sweeps.write_envelope(out / "results.parquet", out, max_abs_aoa_deg=100.0)
+    # overrides of the limits, as `miclic sweep --from-table` passes them
+    paths = sweeps.write_envelope(out / "results.parquet", out, max_abs_aoa_deg=100.0, figures=False)
+    assert not any(k.endswith(".png") for k in paths)
     best = pd.read_csv(paths["best_designs.csv"])
-    assert best[f"best_{X}"].tolist()[:3] == [45.0, 40.0, 20.0]
+    assert best[f"best_{X}"].tolist()[:2] == [45.0, 40.0]
 
 
 def test_envelope_of_a_table_without_the_axes_is_a_clear_error(stored):
