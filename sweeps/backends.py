@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import logging
 import os
+import re
 from typing import Any, Callable, Iterable, Iterator
 
 log = logging.getLogger(__name__)
@@ -23,6 +24,19 @@ log = logging.getLogger(__name__)
 DASK_HINT = "pip install miclic[dask]"
 #: Task retries on an exception inside the task (a worker that dies is handled by the scheduler).
 TASK_RETRIES = 3
+#: Seconds to wait for a --scheduler to answer before giving up with a one-line error.
+CONNECT_TIMEOUT_S = 3
+_ADDRESS = re.compile(r"^(tcp|tls)://(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.-]+):(\d{1,5})$")
+
+
+def check_scheduler_address(address: str) -> str:
+    """A Dask scheduler address as `tcp://HOST:PORT` (or tls://), else a one-line ScenarioError."""
+    from miclic import ScenarioError
+    m = _ADDRESS.match(str(address))
+    if not m or not 0 < int(m.group(3)) < 65536:
+        raise ScenarioError(f"--scheduler = {address!r} is invalid: must be tcp://HOST:PORT (or tls://HOST:PORT), "
+                            "e.g. tcp://127.0.0.1:8786, the address `dask scheduler` prints")
+    return address
 
 
 class LocalBackend:
@@ -87,8 +101,15 @@ class DaskBackend:
         dd = import_distributed()
         self._cluster = None
         if scheduler:
+            check_scheduler_address(scheduler)
             log.info("connecting to the Dask scheduler at %s", scheduler)
-            self.client = dd.Client(scheduler)
+            try:
+                self.client = dd.Client(scheduler, timeout=f"{CONNECT_TIMEOUT_S}s")
+            except (OSError, TimeoutError) as exc:
+                from miclic.errors import UnavailableError
+                raise UnavailableError(f"--scheduler = {scheduler!r} is unavailable: no Dask scheduler answered within "
+                                       f"{CONNECT_TIMEOUT_S} s ({type(exc).__name__}); start one with `dask scheduler` "
+                                       "and its workers with `dask worker ADDRESS --nthreads 1`") from None
         else:
             kwargs = dict(n_workers=n_workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                           dashboard_address=None)

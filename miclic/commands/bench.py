@@ -1,23 +1,38 @@
-"""`miclic bench`: TMM throughput, one JSON line per batch size (see tmm_taichi/bench.py)."""
+"""`miclic bench`: TMM throughput, one JSON line per batch size (see tmm_taichi/bench.py); with
+-o DIR the same lines also go to DIR/bench.jsonl."""
+
+import json
+from pathlib import Path
+
+from miclic.errors import ScenarioError
 
 
 def add_arguments(p):
     p.add_argument("--batch", type=int, nargs="+", default=[1, 64, 512], help="batch sizes (default 1 64 512)")
     p.add_argument("--arch", default="cpu", choices=["cpu", "cuda"], help="Taichi backend (default cpu)")
     p.add_argument("--case", type=int, default=1, choices=[1, 2, 3, 4], help="paper thrust case (default 1)")
-    p.add_argument("--repeat", type=int, default=1, help="launches per batch size; the best is reported")
+    p.add_argument("--repeat", type=int, default=1, help="launches per batch size, >= 1; the best is reported")
     p.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
+    p.add_argument("-o", "--out", type=Path, default=None, metavar="DIR",
+                   help="also write the records to DIR/bench.jsonl (default: stdout only)")
 
 
 def main(args) -> int:
-    from tmm_taichi.bench import main as bench_main
+    for flag, value in (("--batch", min(args.batch)), ("--repeat", args.repeat), ("--threads", args.threads)):
+        if value is not None and value < 1:
+            shown = args.batch if flag == "--batch" else value
+            raise ScenarioError(f"{flag} = {shown} is invalid: must be an integer >= 1")
+    path = None
+    if args.out is not None:
+        from .outdir import check_writable
+        path = check_writable(args.out) / "bench.jsonl"
+    from tmm_taichi.bench import bench
 
-    if any(b < 1 for b in args.batch):
-        from miclic.errors import ScenarioError
-
-        raise ScenarioError(f"--batch = {args.batch} is invalid: batch sizes must be >= 1")
-    if args.threads is not None and args.threads < 1:
-        from miclic.errors import ScenarioError
-
-        raise ScenarioError(f"--threads = {args.threads} is invalid: must be >= 1")
-    return bench_main(args.batch, args.arch, args.case, args.repeat, args.threads)
+    records = []
+    for record in bench(args.batch, args.arch, args.case, args.repeat, args.threads):
+        print(json.dumps(record), flush=True)
+        records.append(record)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text("".join(json.dumps(r) + "\n" for r in records), encoding="utf-8")
+    return 0

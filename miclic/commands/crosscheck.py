@@ -50,7 +50,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timing-t-max", type=float, default=0.2, metavar="S",
                         help="simulated time per timing run in s (default 0.2, i.e. 200 steps of 1e-3 s)")
     parser.add_argument("--batch", type=int, default=64, help="TMM batch size for --timing (default 64)")
-    parser.add_argument("--arch", default=None, help="Taichi arch for TMM: cpu or cuda (default cpu)")
+    parser.add_argument("--arch", default=None, choices=["cpu", "cuda"], help="Taichi arch for TMM (default cpu)")
     parser.add_argument("--write-docs", action="store_true",
                         help="write docs/CROSSCHECK.md and docs/figures/crosscheck_*.png (run from the repository root)")
 

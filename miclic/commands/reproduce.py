@@ -2,8 +2,9 @@
 
 A thin wrapper over `sweeps.reproduce`: runs the four paper flights, the validation chain (timing
 against N and the N = 100 angles with the Kane and Exudyn references), a small sensitivity sweep,
-and writes REPRODUCTION.md with its figures. By default (or with --docs) into docs/ (run from the
-repository root); --out DIR writes DIR/REPRODUCTION.md and DIR/figures/repro_*.png instead.
+and writes REPRODUCTION.md with its figures: into ./results/reproduce by default (or -o DIR);
+only --write-docs writes docs/REPRODUCTION.md and docs/figures/ (tracked files; run from the
+repository root).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import sys
 from pathlib import Path
 
 DOCS = Path("docs")
+DEFAULT_OUT = Path("results/reproduce")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,13 +23,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "writes: REPRODUCTION.md, figures/repro_fig3_timing.png ... repro_fig10_tail_acceleration.png,\n"
         "figures/repro_sensitivity.png and the data behind them (figures/repro_*.csv)\n\n"
         "examples:\n"
-        "  miclic reproduce                 # docs/REPRODUCTION.md (about 3-5 minutes on 2 cores)\n"
-        "  miclic reproduce --out out/repro\n"
+        "  miclic reproduce                 # results/reproduce/REPRODUCTION.md (about 3-5 minutes on 2 cores)\n"
+        "  miclic reproduce --write-docs    # docs/REPRODUCTION.md and docs/figures/ (tracked files)\n"
+        "  miclic reproduce -o out/repro\n"
         "  miclic reproduce --quick --out /tmp/repro   # reduced run (under a minute), not the reproduction")
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--out", type=Path, default=None, metavar="DIR",
-                       help="write DIR/REPRODUCTION.md and DIR/figures/ (default: docs/)")
-    where.add_argument("--docs", action="store_true", help="write docs/REPRODUCTION.md and docs/figures/ (the default)")
+    where.add_argument("-o", "--out", type=Path, default=None, metavar="DIR",
+                       help=f"write DIR/REPRODUCTION.md and DIR/figures/ (default: {DEFAULT_OUT})")
+    where.add_argument("--write-docs", "--docs", dest="write_docs", action="store_true",
+                       help="write docs/REPRODUCTION.md and docs/figures/ (the repository's tracked files)")
     parser.add_argument("--quick", action="store_true",
                         help="reduced run: flights to 4 s, short timing and chain runs, two sensitivity parameters")
     parser.add_argument("--no-exudyn", action="store_true", help="leave the Exudyn reference out of Figs. 3 and 4")
@@ -60,7 +64,9 @@ def settings_from_args(args):
 
 def command_line(args) -> str:
     parts = ["miclic reproduce"]
-    if args.out is not None:
+    if args.write_docs:
+        parts.append("--write-docs")
+    elif args.out is not None:
         parts.append(f"--out {args.out}")
     if args.quick:
         parts.append("--quick")
@@ -78,7 +84,9 @@ def command_line(args) -> str:
 def main(args) -> int:
     from sweeps.reproduce import reproduce
 
-    out = args.out if args.out is not None else DOCS
+    from .outdir import check_writable
+
+    out = check_writable(DOCS if args.write_docs else (args.out if args.out is not None else DEFAULT_OUT))
     page = reproduce(out, settings_from_args(args), command=command_line(args),
                      progress=lambda msg: print(f"  {msg}", file=sys.stderr))
     print(f"wrote {page}")

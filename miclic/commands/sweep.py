@@ -1,7 +1,9 @@
 """`miclic sweep`: run a design-space sweep, write Parquet results, envelope tables and figures.
 
-With no arguments it runs miclic/scenarios/sweep_default.toml (4 thrust profiles x 41 elevations
-x 17 explosive linear masses = 2788 runs) into ./results/. A thin wrapper over `sweeps`.
+With no arguments it runs miclic/scenarios/sweep_default.toml (the baseline scenario over 4 thrust
+profiles x 41 elevations x 17 explosive linear masses = 2788 runs) into ./results/. A thin wrapper
+over `sweeps`. The output directory, the Dask scheduler's address and contradictory flags are
+checked before anything runs.
 """
 
 from __future__ import annotations
@@ -16,6 +18,16 @@ from miclic.errors import ScenarioError
 
 log = logging.getLogger("miclic.sweep")
 
+#: Command-line overrides of the sweep file's [envelope] (flag, EnvelopeSpec field, metavar, help).
+ENVELOPE_FLAGS = (
+    ("--max-powered-tension", "max_peak_tension_powered_N", "N", "peak tension while powered, N (shipped: 15000)"),
+    ("--max-arrest-force", "max_peak_arrest_force_N", "N", "peak arresting-rope force, N (shipped: 100000)"),
+    ("--max-aoa", "max_abs_aoa_deg", "DEG", "|angle of attack| while powered, deg (shipped: 10)"),
+    ("--min-straightness", "min_laydown_straightness", "S", "lay-down straightness, 0-1 (shipped: 0.9)"),
+    ("--objective", "objective", "KEY", "summary key the best design optimises (shipped: laydown_far_m)"),
+    ("--sense", "sense", "max|min", "maximise or minimise the objective (shipped: max)"),
+)
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -26,7 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "  miclic sweep --resume                         # continue an interrupted sweep\n"
         "  miclic sweep --backend dask --workers 4       # a local Dask cluster\n"
         "  miclic sweep --scheduler tcp://head:8786      # an existing Dask cluster\n"
-        "  miclic sweep --from-table results/results.parquet --max-tension 30000   # envelope only\n"
+        "  miclic sweep --from-table results/results.parquet --max-arrest-force 80000   # envelope only\n"
         "  miclic sweep --dry-run                        # validate and count, run nothing\n"
         "see docs/SWEEPS.md for the sweep file format")
     parser.add_argument("sweep", nargs="?", default="sweep_default",
@@ -35,21 +47,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output directory (default: ./results; with --from-table, the table's directory)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="fix a scenario value for every run (dotted key, repeatable), e.g. pullout.beta=0.5")
-    parser.add_argument("--resume", action="store_true", help="keep the batches already written in --out, run the rest")
-    parser.add_argument("--overwrite", action="store_true", help="delete a previous sweep's results in --out first")
-    parser.add_argument("--backend", choices=("local", "dask"), default="local",
+    again = parser.add_mutually_exclusive_group()
+    again.add_argument("--resume", action="store_true", help="keep the batches already written in --out, run the rest")
+    again.add_argument("--overwrite", action="store_true", help="delete a previous sweep's results in --out first")
+    parser.add_argument("--backend", choices=("local", "dask"), default=None,
                         help="local: in this process (default); dask: a dask.distributed LocalCluster")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                        help="use this running Dask scheduler (implies --backend dask)")
-    parser.add_argument("--workers", type=int, default=None, help="LocalCluster worker processes (default: one per core)")
+                        help="use this running Dask scheduler (implies --backend dask; not with --workers)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="LocalCluster worker processes with --backend dask (default: one per core)")
     parser.add_argument("--batch-size", type=int, default=None,
                         help="simulations per kernel launch and per Parquet part (default: the sweep file's run.batch_size)")
     parser.add_argument("--arch", default=None, choices=("cpu", "cuda"),
                         help="Taichi arch (default: the sweep file's run.arch, else cpu)")
-    parser.add_argument("--max-tension", type=float, default=None, metavar="N",
-                        help="envelope: peak tension limit in N (default: the sweep file's [envelope], else 15000)")
-    parser.add_argument("--max-aoa", type=float, default=None, metavar="DEG",
-                        help="envelope: powered-flight |angle of attack| limit in deg (default: sweep file, else 10)")
+    limits = parser.add_argument_group("envelope limits and objective (default: the sweep file's [envelope])")
+    for flag, field, metavar, what in ENVELOPE_FLAGS:
+        limits.add_argument(flag, dest=field, default=None, metavar=metavar,
+                            type=str if metavar == "KEY" or field == "sense" else float, help=what)
     parser.add_argument("--from-table", type=Path, default=None, metavar="RESULTS",
                         help="only (re)write the envelope tables and figures of a stored results.parquet")
     parser.add_argument("--no-envelope", action="store_true", help="skip the envelope tables and figures")
@@ -59,33 +73,74 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def check_flags(args: argparse.Namespace) -> None:
+    """Contradictory combinations, as one-line errors, before anything is loaded or run."""
+    if args.scheduler and args.backend == "local":
+        raise ScenarioError(f"--scheduler = {args.scheduler!r} is invalid with --backend local: a scheduler runs "
+                            "the batches on its Dask workers; drop one of them")
+    if args.scheduler and args.workers is not None:
+        raise ScenarioError(f"--workers = {args.workers} is invalid with --scheduler: the cluster's workers are "
+                            "started with `dask worker`; --workers sizes a LocalCluster (--backend dask)")
+    if args.workers is not None and args.backend != "dask":
+        raise ScenarioError(f"--workers = {args.workers} is invalid without --backend dask: the local backend runs "
+                            "in this process")
+    if args.from_table is not None:
+        given = [flag for flag, on in (("--resume", args.resume), ("--overwrite", args.overwrite),
+                                       ("--scheduler", args.scheduler), ("--backend", args.backend),
+                                       ("--workers", args.workers is not None), ("--set", args.set),
+                                       ("--batch-size", args.batch_size is not None),
+                                       ("--crosscheck", args.crosscheck is not None), ("--dry-run", args.dry_run),
+                                       ("--no-envelope", args.no_envelope)) if on]
+        if given:
+            raise ScenarioError(f"{given[0]} is invalid with --from-table: --from-table only rewrites the envelope "
+                                "of a stored table and runs nothing")
+    if args.scheduler:
+        from sweeps.backends import check_scheduler_address
+        check_scheduler_address(args.scheduler)
+
+
+def envelope_overrides(args: argparse.Namespace) -> dict:
+    return {field: getattr(args, field) for _, field, _, _ in ENVELOPE_FLAGS if getattr(args, field) is not None}
+
+
 def main(args: argparse.Namespace) -> int:
+    check_flags(args)
     import sweeps
     from miclic.loader import parse_assignments
-    from sweeps.report import write_envelope
+
+    from .outdir import check_writable
+
+    def write_envelope(*a, **k):  # matplotlib loads only when the envelope is drawn
+        from sweeps.report import write_envelope as write
+        return write(*a, **k)
 
     if args.from_table is not None:
         table = args.from_table
-        out = args.out or (table if table.is_dir() else table.parent)
-        paths = write_envelope(table, out, max_peak_tension_N=args.max_tension, max_abs_aoa_deg=args.max_aoa)
+        out = check_writable(args.out or (table if table.is_dir() else table.parent))
+        paths = write_envelope(table, out, **envelope_overrides(args))
         _print_paths(paths)
         return 0
 
-    args.out = args.out or Path("results")
+    args.out = check_writable(args.out or Path("results"))
     defn = sweeps.load_sweep(args.sweep, overrides=parse_assignments(args.set))
     if args.batch_size is not None and args.batch_size < 1:
         raise ScenarioError(f"--batch-size = {args.batch_size} is invalid: must be an integer >= 1")
     if args.workers is not None and args.workers < 1:
         raise ScenarioError(f"--workers = {args.workers} is invalid: must be an integer >= 1")
+    if envelope_overrides(args):
+        import dataclasses
+        defn = defn.replace(envelope=dataclasses.replace(defn.envelope, **envelope_overrides(args)))
     if args.crosscheck is not None:
         crosscheck = _crosscheck_function()  # fail before the sweep runs, not after
         if not 1 <= args.crosscheck <= defn.n_runs:
             raise ScenarioError(f"--crosscheck = {args.crosscheck} is invalid: must be between 1 and {defn.n_runs}")
     batch = args.batch_size or defn.batch_size
     n_batches = -(-defn.n_runs // batch)
-    print(f"sweep '{defn.name}': {defn.n_runs} runs ({' x '.join(str(len(a.values)) for a in defn.axes)}"
-          f"{' grid' if defn.design == 'grid' else f' Latin hypercube, seed {defn.seed}'}) in {n_batches} batches "
-          f"of up to {batch}")
+    say = (lambda *a, **k: None) if args.quiet else print
+    say(f"sweep '{defn.name}' (base {defn.base}): {defn.n_runs} runs "
+        f"({' x '.join(str(len(a.values)) for a in defn.axes)}"
+        f"{' grid' if defn.design == 'grid' else f' Latin hypercube, seed {defn.seed}'}) in {n_batches} batches "
+        f"of up to {batch}")
     if args.dry_run:
         sweeps.validate_points(defn)
         for a in defn.axes:
@@ -94,15 +149,20 @@ def main(args: argparse.Namespace) -> int:
         print("valid; nothing run (--dry-run)")
         return 0
 
-    backend = "dask" if args.scheduler else args.backend
+    backend = "dask" if args.scheduler else (args.backend or "local")
     bar = None
     if not args.no_progress and not args.quiet:
         from tqdm import tqdm
         bar = tqdm(total=defn.n_runs, unit="run", desc="sweep", dynamic_ncols=True, smoothing=0.1,
                    file=sys.stderr)
     t0 = time.perf_counter()
+    cluster = None
     try:
-        run = sweeps.run_sweep(defn, args.out, backend=backend, scheduler=args.scheduler, n_workers=args.workers,
+        if args.scheduler:
+            # connect before the points are validated, so a scheduler that is not there is said at once
+            from sweeps.backends import make_backend
+            cluster = make_backend("dask", scheduler=args.scheduler, arch=args.arch or defn.arch)
+        run = sweeps.run_sweep(defn, args.out, backend=cluster or backend, n_workers=args.workers,
                                resume=args.resume, overwrite=args.overwrite, batch_size=args.batch_size,
                                arch=args.arch, progress=bar)
     except ImportError as exc:
@@ -120,39 +180,46 @@ def main(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
+        if cluster is not None:
+            cluster.close()
     wall = time.perf_counter() - t0
     counts = ", ".join(f"{n} {s}" for s, n in run.status_counts().items())
     skipped = f" ({run.batches_skipped} of {run.n_batches} batches were already done)" if run.batches_skipped else ""
     print(f"{run.n_runs} runs: {counts}{skipped}")
     if run.runs_now:
         print(f"ran {run.runs_now} runs in {wall:.1f} s: {run.runs_now / wall:.1f} runs/s ({backend} backend)")
-        _print_overhead(run, wall, backend)
+        if not args.quiet:
+            _print_overhead(run, wall, backend)
     print(f"results: {args.out / 'results.parquet'} and {args.out / 'results.csv'} (units: {args.out / 'units.csv'})")
     if not args.no_envelope and defn.design != "grid":
-        print("envelope skipped: its tables and maps need a grid over elevation and linear mass "
-              "(this sweep is a Latin hypercube; analyse results.parquet directly)")
+        say("envelope skipped: its tables and maps need a grid over elevation and linear mass "
+            "(this sweep is a Latin hypercube; analyse results.parquet directly)")
     elif not args.no_envelope:
         try:
             from sweeps.storage import units
-            paths = write_envelope(run.table, args.out, defn.envelope, units=units(defn),
-                                   max_peak_tension_N=args.max_tension, max_abs_aoa_deg=args.max_aoa)
+            t1 = time.perf_counter()
+            paths = write_envelope(run.table, args.out, defn.envelope, units=units(defn))
         except ScenarioError as exc:
             print(f"envelope skipped: {exc}")
         else:
             _print_paths(paths)
+            say(f"envelope tables and figures: {time.perf_counter() - t1:.1f} s")
     if args.crosscheck is not None:
         return int(crosscheck(defn, run, args) or 0)
     return 0
 
 
 def _print_overhead(run, wall: float, backend: str) -> None:
-    """Time in the kernel launches against the sweep's wall time, and the work rate as `miclic bench`
-    reports it (ns per segment-stage = wall time x cores / segment-stages)."""
+    """Time in the kernel launches against the sweep's wall time (the overhead is the share of the
+    wall time outside them), and the work rate as `miclic bench` reports it (ns per segment-stage
+    = wall time x cores / segment-stages)."""
     import math
     if not (run.kernel_s > 0 and math.isfinite(run.kernel_s)):
         return
-    line = (f"kernel launches {run.kernel_s:.1f} s of the {wall:.1f} s wall time: overhead "
-            f"{100.0 * (wall - run.kernel_s) / run.kernel_s:.1f} % (scenario building, packing, Parquet, start-up)")
+    outside = wall - run.kernel_s
+    line = (f"kernel launches {run.kernel_s:.1f} s of the {wall:.1f} s wall time; overhead {outside:.1f} s = "
+            f"{100.0 * outside / wall:.1f} % of the wall time (validation, scenario building, packing, Parquet, "
+            "start-up)")
     if backend == "local" and run.segment_stages > 0:
         from tmm_taichi import runtime
         cores = runtime.cpu_threads()
