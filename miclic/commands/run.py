@@ -14,7 +14,7 @@ from __future__ import annotations
 import json
 import logging
 import math
-import sys
+import shlex
 from pathlib import Path
 
 import pandas as pd
@@ -217,7 +217,7 @@ def write_outputs(out: Path, args, runs, summary: pd.DataFrame, res) -> list[Pat
 
     records = [{k: _jsonable(v) for k, v in row.items()} for row in summary.to_dict(orient="records")]
     payload = {
-        "command": " ".join(["miclic", *sys.argv[1:]]) if sys.argv and sys.argv[0] else "miclic run",
+        "command": shlex.join(["miclic", *getattr(args, "argv", ["run"])]),
         "overrides": parse_assignments(args.overrides),
         "case": args.case,
         "from_sweep": None if args.from_sweep is None else {"dir": str(args.from_sweep), "sim_id": args.sim_id},
