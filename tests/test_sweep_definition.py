@@ -45,6 +45,13 @@ def test_default_sweep_has_2788_runs_over_the_documented_axes():
     assert lam.values == tuple(5.0 + 0.25 * k for k in range(17))  # 9.0 included despite rounding
     assert len(points(defn)) == 2788
     assert sweeps.load_sweep("default").fingerprint == defn.fingerprint  # short name
+    assert defn.base == "baseline" and defn.base_scenario().pullout.beta == 0.5
+    env = defn.envelope
+    assert env.objective == "laydown_far_m" and env.sense == "max"
+    assert (env.max_peak_tension_powered_N, env.max_peak_arrest_force_N, env.max_abs_aoa_deg,
+            env.min_laydown_straightness) == (15000.0, 100000.0, 10.0, 0.9)
+    assert {"peak_tension_powered_N", "peak_arrest_force_N", "laydown_near_m", "laydown_far_m",
+            "laydown_straightness", "full_deployment_time_s", "range_m", "peak_tension_N"} <= set(env.quantities)
 
 
 def test_grid_expansion_order_and_scenarios(tmp_path):
@@ -166,8 +173,11 @@ BAD = [
      "design.kind = 'sobol' is invalid: must be 'grid' or 'lhs'"),
     ("bad batch size", 'base = "paper_2019"\n[run]\nbatch_size = 0\n[[axes]]\nkey = "launch.speed"\nvalues = [3]\n',
      "run.batch_size = 0 is invalid: must be an integer between 1"),
-    ("bad envelope limit", 'base = "paper_2019"\n[envelope]\nmax_peak_tension_N = -1\n[[axes]]\nkey = "launch.speed"\n'
-                           'values = [3]\n', "envelope.max_peak_tension_N = -1 is invalid: must be a number > 0"),
+    ("bad envelope limit", 'base = "paper_2019"\n[envelope]\nmax_peak_arrest_force_N = -1\n[[axes]]\nkey = "launch.speed"\n'
+                           'values = [3]\n', "envelope.max_peak_arrest_force_N = -1 is invalid: must be a number > 0"),
+    ("version-2 envelope key", 'base = "paper_2019"\n[envelope]\nmax_peak_tension_N = 1e4\n[[axes]]\nkey = "launch.speed"\n'
+                               'values = [3]\n', "envelope.max_peak_tension_N = 10000.0 is invalid: must be left out: "
+                                                  "model version 3 replaced it by max_peak_tension_powered_N"),
     ("envelope axis not swept", 'base = "paper_2019"\n[envelope]\nx = "launch.speed"\n[[axes]]\nkey = "pullout.beta"\n'
                                 'values = [0.3]\n', "envelope.x = 'launch.speed' is invalid: must be one of the axis keys"),
     ("not TOML", 'base = "paper_2019\n', "is not valid TOML"),

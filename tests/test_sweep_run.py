@@ -204,20 +204,22 @@ def test_dask_local_cluster_equals_in_process_and_survives_a_killed_worker(sweep
 
 def test_cli_runs_a_sweep_and_prints_where_the_outputs_are(sweep_file, tmp_path):
     out = tmp_path / "cli"
-    res = _cli("sweep", str(sweep_file), "--out", str(out), "--no-progress", "--max-tension", "50000",
+    res = _cli("sweep", str(sweep_file), "--out", str(out), "--no-progress", "--max-powered-tension", "50000",
                "--batch-size", "12")
     assert res.returncode == 0, res.stderr
     assert f"24 runs: " in res.stdout and "12 diverged" in res.stdout
     assert str(out / "results.parquet") in res.stdout and "envelope tables:" in res.stdout
     assert "sweep_range_m.png" in res.stdout and (out / "figures" / "sweep_range_m.png").is_file()
+    assert "% of the wall time" in res.stdout and (out / "figures" / "sweep_laydown.png").is_file()
+    assert "powered tension <= 50 kN" in (out / "envelope" / "best_designs.md").read_text()
     assert (out / "envelope" / "best_designs.md").is_file() and (out / "results.csv").is_file()
     best = pd.read_csv(out / "envelope" / "best_designs.csv")
     assert len(best) == 4  # 2 profiles x 2 linear masses
     # envelope again from the stored table alone, other limits
     res = _cli("sweep", "--from-table", str(out / "results.parquet"), "--max-aoa", "1")
     assert res.returncode == 0, res.stderr
-    assert "peak tension <= 50000" not in (out / "envelope" / "best_designs.md").read_text()
-    assert "angle of attack| while powered <= 1 deg" in (out / "envelope" / "best_designs.md").read_text()
+    md = (out / "envelope" / "best_designs.md").read_text()
+    assert "powered tension <= 50 kN" not in md and "|AoA| <= 1 deg" in md  # the stored [envelope], then the flag
     # a second run without --resume is refused, with the way out in the message
     res = _cli("sweep", str(sweep_file), "--out", str(out), "--no-progress")
     assert res.returncode == 2 and "pass --resume to continue that sweep or --overwrite" in res.stderr

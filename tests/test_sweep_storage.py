@@ -93,3 +93,23 @@ def test_gather_refuses_duplicated_or_missing_rows(tmp_path, defn):
 def test_read_results_of_a_missing_table(tmp_path):
     with pytest.raises(ScenarioError, match="must be a results.parquet file or a sweep output directory"):
         storage.read_results(tmp_path)
+
+
+def test_fingerprint_covers_eng_contents_and_the_based_on_chain(tmp_path):
+    """Resume and --from-sweep trust the fingerprint: editing a motor file or a base scenario
+    must change it, and the manifest says what it covers."""
+    motor = tmp_path / "m1.eng"
+    motor.write_text("; test motor\nM1 130 1000 0 15 60 test\n0.0 9000\n2.0 11000\n")
+    (tmp_path / "mine.toml").write_text('based_on = "baseline"\n[launch]\nspeed = 6.0\n')
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('base = "mine.toml"\n[[axes]]\nkey = "thrust"\nvalues = ["m1.eng", "neutral"]\n')
+    first = sweeps.load_sweep(sweep)
+    assert first.base_scenario().launch.speed == 6.0 and first.base_scenario().pullout.beta == 0.5
+    motor.write_text("; test motor\nM1 130 1000 0 15 60 test\n0.0 9000\n2.0 11500\n")  # same name, new curve
+    second = sweeps.load_sweep(sweep)
+    assert second.fingerprint != first.fingerprint
+    (tmp_path / "mine.toml").write_text('based_on = "baseline"\n[launch]\nspeed = 7.0\n')
+    assert sweeps.load_sweep(sweep).fingerprint != second.fingerprint
+    manifest = json.loads(storage.write_manifest(tmp_path / "out", second).read_text())
+    assert manifest["fingerprint"] == second.fingerprint
+    assert any(".eng" in f for f in manifest["fingerprint_covers"])
