@@ -76,7 +76,7 @@ def _feasible_grid(df: pd.DataFrame, spec: EnvelopeSpec, prof, grid: pd.DataFram
     return f.reindex(index=grid.index, columns=grid.columns).to_numpy(float)
 
 
-def _hatch_cells(ax, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray) -> None:
+def _hatch_cells(ax, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray, wash: bool = True) -> None:
     """Hatch (and wash out) exactly the cells where mask is True: one rectangle per run of cells in a row."""
     xe, ye = _edges(xs), _edges(ys)
     for j in range(mask.shape[0]):
@@ -89,7 +89,8 @@ def _hatch_cells(ax, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray) -> None:
             while k + 1 < mask.shape[1] and mask[j, k + 1]:
                 k += 1
             box = (xe[i], ye[j]), xe[k + 1] - xe[i], ye[j + 1] - ye[j]
-            ax.add_patch(Rectangle(*box, facecolor="white", alpha=0.45, lw=0))
+            if wash:
+                ax.add_patch(Rectangle(*box, facecolor="white", alpha=0.45, lw=0))
             ax.add_patch(Rectangle(*box, fill=False, hatch=HATCH, edgecolor="0.25", lw=0))
             i = k + 1
 
@@ -128,9 +129,12 @@ def plot_quantity_maps(df: pd.DataFrame, quantity: str, spec: EnvelopeSpec, *, b
     profs = profiles(df, spec)
     scale = SCALE.get(quantity, 1.0)
     grids = {p: quantity_grid(df, quantity, spec, p) * scale for p in profs}
-    finite = np.concatenate([g.to_numpy(float).ravel() for g in grids.values()])
-    finite = finite[np.isfinite(finite)]
-    vmin, vmax = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
+    ranges = {p: _finite_range(g.to_numpy(float)) for p, g in grids.items()}
+    vmin, vmax = _finite_range(np.concatenate([g.to_numpy(float).ravel() for g in grids.values()]))
+    # one colour scale for all panels, unless it would flatten each panel's own variation (the
+    # profiles' ranges hardly overlap, as for the powered tension): then one scale per panel
+    spans = [hi - lo for lo, hi in ranges.values()]
+    per_panel = len(profs) > 1 and max(spans) > 0 and (vmax - vmin) > 4 * max(spans)
     ncols = min(len(profs), 2) if len(profs) != 3 else 3
     nrows = math.ceil(len(profs) / ncols)
     fig, axes = plt.subplots(nrows, ncols, figsize=(5.4 * ncols, 3.9 * nrows + 1.0), squeeze=False, sharex=True,
@@ -141,10 +145,14 @@ def plot_quantity_maps(df: pd.DataFrame, quantity: str, spec: EnvelopeSpec, *, b
         grid = grids[prof]
         xs, ys = grid.columns.to_numpy(float), grid.index.to_numpy(float)
         z = np.ma.masked_invalid(grid.to_numpy(float))
+        lo, hi = ranges[prof] if per_panel else (vmin, vmax)
         ax.set_facecolor("0.85")  # cells of runs that did not land ('t_max', 'diverged', 'error')
-        mesh = ax.pcolormesh(_edges(xs), _edges(ys), z, cmap=cmap, vmin=vmin, vmax=vmax, shading="flat")
-        if len(xs) > 1 and len(ys) > 1 and np.isfinite(z.filled(np.nan)).sum() > 3 and vmax > vmin:
-            ax.contour(xs, ys, z, levels=8, colors="k", linewidths=0.5, alpha=0.6)
+        mesh = ax.pcolormesh(_edges(xs), _edges(ys), z, cmap=cmap, vmin=lo, vmax=hi, shading="flat")
+        if per_panel:
+            fig.colorbar(mesh, ax=ax, label=label(quantity), shrink=0.9)
+        if len(xs) > 1 and len(ys) > 1 and np.isfinite(z.filled(np.nan)).sum() > 3 and hi > lo:
+            cs = ax.contour(xs, ys, z, levels=8, colors="k", linewidths=0.5, alpha=0.6)
+            ax.clabel(cs, fontsize=6.5, fmt="%.4g")
             drew_contours = True
         f = _feasible_grid(df, spec, prof, grid)
         _hatch_cells(ax, xs, ys, (f < 0.5) & np.isfinite(z.filled(np.nan)))
@@ -156,11 +164,12 @@ def plot_quantity_maps(df: pd.DataFrame, quantity: str, spec: EnvelopeSpec, *, b
         ax.set_ylim(_edges(ys)[0], _edges(ys)[-1])
     for ax in axes.ravel()[len(profs):]:
         ax.set_visible(False)
-    if mesh is not None:
+    if mesh is not None and not per_panel:
         fig.colorbar(mesh, ax=axes.ravel().tolist(), label=label(quantity), shrink=0.9)
     fig.legend(handles=_legend_handles(spec, drew_contours, best is not None), loc="outside lower center",
                ncol=3, fontsize=8, frameon=False)
-    fig.suptitle(f"{label(quantity)}\n{limits_text(spec)}", fontsize=9.5)
+    scale_note = " (colour scale per panel: the profiles' ranges differ)" if per_panel else ""
+    fig.suptitle(f"{label(quantity)}{scale_note}\n{limits_text(spec)}", fontsize=9.5)
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig
@@ -244,6 +253,66 @@ def plot_laydown(df: pd.DataFrame, spec: EnvelopeSpec, *, masses: list[float] | 
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize=8, frameon=False)
     fig.suptitle(f"Where the explosive section lies on the ground, against elevation\n{limits_text(spec)}",
                  fontsize=9.5)
+    if path is not None:
+        fig.savefig(path, dpi=120)
+    return fig
+
+
+def _finite_range(values: np.ndarray) -> tuple[float, float]:
+    v = np.asarray(values, float).ravel()
+    v = v[np.isfinite(v)]
+    return (float(v.min()), float(v.max())) if v.size else (0.0, 1.0)
+
+
+#: Colours of the constraint map, in CONSTRAINTS order.
+CONSTRAINT_COLOURS = {"landed": "0.55", "deployed": "tab:brown", "rope_intact": "tab:purple",
+                      "powered_tension": "tab:red", "arrest_force": "tab:orange", "aoa": "tab:blue",
+                      "straightness": "tab:green"}
+
+
+def plot_constraints(df: pd.DataFrame, spec: EnvelopeSpec, *, best: pd.DataFrame | None = None,
+                     path: str | Path | None = None):
+    """Why each design is infeasible: per profile, every cell coloured by the first constraint it
+    fails (in the order of envelope.CONSTRAINTS), white where it is feasible; a cell that fails
+    more than one is hatched. With `best`, the best designs as in the other maps."""
+    from matplotlib.colors import ListedColormap
+
+    from .envelope import CONSTRAINTS, constraints
+
+    profs = profiles(df, spec)
+    names = list(CONSTRAINTS)
+    sat = constraints(df, spec)
+    fails = (~sat).to_numpy()
+    first = np.where(fails.any(axis=1), fails.argmax(axis=1) + 1, 0)  # 0: feasible
+    several = fails.sum(axis=1) > 1
+    codes = pd.DataFrame({"x": df[spec.x], "y": df[spec.y], "by": df[spec.by], "c": first, "m": several})
+    cmap = ListedColormap(["white", *[CONSTRAINT_COLOURS[n] for n in names]])
+    ncols = min(len(profs), 2) if len(profs) != 3 else 3
+    nrows = math.ceil(len(profs) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(5.4 * ncols, 3.9 * nrows + 1.0), squeeze=False, sharex=True,
+                             sharey=True, constrained_layout=True)
+    for ax, prof in zip(axes.ravel(), profs):
+        sub = codes[codes["by"] == prof]
+        c = sub.pivot_table(index="y", columns="x", values="c", aggfunc="max").sort_index().sort_index(axis=1)
+        m = sub.pivot_table(index="y", columns="x", values="m", aggfunc="max").reindex_like(c)
+        xs, ys = c.columns.to_numpy(float), c.index.to_numpy(float)
+        ax.pcolormesh(_edges(xs), _edges(ys), c.to_numpy(float), cmap=cmap, vmin=-0.5, vmax=len(names) + 0.5,
+                      shading="flat")
+        _hatch_cells(ax, xs, ys, m.to_numpy(bool), wash=False)
+        _best_markers(ax, best, spec, prof)
+        ax.set_title(str(prof))
+        ax.set_xlabel(label(spec.x))
+        ax.set_ylabel(label(spec.y))
+    for ax in axes.ravel()[len(profs):]:
+        ax.set_visible(False)
+    handles = [Patch(facecolor="white", edgecolor="0.5", label="feasible")]
+    handles += [Patch(facecolor=CONSTRAINT_COLOURS[n], label=f"fails {n}") for n in names]
+    handles.append(Patch(facecolor="white", edgecolor="0.25", hatch=HATCH, label="fails more than one (colour: first)"))
+    if best is not None:
+        handles += _legend_handles(spec, False, True)[-2:]
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle(f"Which constraint rules each design out (the first failed, in the order listed)\n"
+                 f"{limits_text(spec)}", fontsize=9.5)
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig

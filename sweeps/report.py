@@ -6,6 +6,7 @@
     figures/sweep_<quantity>.png     heatmaps per profile, infeasible designs hatched
     figures/sweep_best_designs.png   best elevation and the objective there against linear mass
     figures/sweep_laydown.png        where the explosive section lies against elevation
+    figures/sweep_constraints.png    which constraint rules each design out
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from .definition import EnvelopeSpec
 from .definition import LIMIT_SOURCES
 from .envelope import (CONSTRAINTS, best_designs, check_columns, markdown_table, profile_summary, profiles,
                        quantity_grid)
-from .plots import limits_text, plot_best_designs, plot_laydown, plot_quantity_maps
+from .plots import limits_text, plot_best_designs, plot_constraints, plot_laydown, plot_quantity_maps
 from .storage import read_results
 
 log = logging.getLogger(__name__)
@@ -106,5 +107,8 @@ def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec
     fig = plot_laydown(df, spec, path=figures / "sweep_laydown.png")
     plt.close(fig)
     paths["sweep_laydown.png"] = figures / "sweep_laydown.png"
+    fig = plot_constraints(df, spec, best=best, path=figures / "sweep_constraints.png")
+    plt.close(fig)
+    paths["sweep_constraints.png"] = figures / "sweep_constraints.png"
     log.info("envelope: %d tables and figures in %s", len(paths), out_dir)
     return paths

@@ -19,7 +19,7 @@ from sweeps import storage
 from sweeps.definition import EnvelopeSpec
 from sweeps.envelope import (axis_bound, best_designs, constraints, feasible, markdown_table, profile_summary,
                              quantity_grid)
-from sweeps.plots import plot_laydown, plot_quantity_maps
+from sweeps.plots import plot_constraints, plot_laydown, plot_quantity_maps
 from sweeps.runner import assemble_rows
 
 X, Y, BY = "launch.elevation_deg", "line.sections[0].linear_mass", "thrust"
@@ -206,6 +206,35 @@ def test_maps_hatch_exactly_the_infeasible_cells_and_label_every_mark(stored):
     assert labels[:3] == ["explosive linear mass 5 kg/m", "explosive linear mass 7 kg/m",
                           "explosive linear mass 9 kg/m"]
     assert "faded bar: infeasible design" in labels and any("near to far end" in t for t in labels)
+
+
+def test_constraint_map_colours_each_cell_by_its_first_failed_constraint(stored):
+    _, out = stored
+    df, _ = storage.read_results(out)
+    fig = plot_constraints(df, SPEC)
+    fails = ~constraints(df, SPEC)
+    names = list(fails.columns)
+    for ax, prof in zip(fig.axes, PROFILES):
+        sub = fails[df[BY] == prof]
+        codes = np.where(sub.any(axis=1), sub.to_numpy().argmax(axis=1) + 1, 0)
+        grid = pd.DataFrame({"x": df.loc[sub.index, X], "y": df.loc[sub.index, Y], "c": codes}).pivot_table(
+            index="y", columns="x", values="c")
+        assert (np.asarray(ax.collections[0].get_array()).reshape(grid.shape) == grid.to_numpy()).all(), prof
+    # e.g. the neutral profile at (45 deg, 5 kg/m) fails only the AoA limit
+    at = fails[(df[BY] == PROFILES[0]) & (df[X] == 45) & (df[Y] == 5.0)].iloc[0]
+    assert list(at[at].index) == ["aoa"] and names.index("aoa") + 1 == 6
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[0] == "feasible" and all(f"fails {n}" in labels for n in names)
+
+
+def test_maps_use_one_colour_scale_unless_it_would_flatten_the_panels(stored):
+    _, out = stored
+    df, _ = storage.read_results(out)
+    shared = plot_quantity_maps(df, "peak_tension_powered_N", SPEC)
+    assert len(shared.axes) == 3 and "per panel" not in shared._suptitle.get_text()  # 2 panels + 1 colour bar
+    apart = df.assign(peak_tension_powered_N=df["peak_tension_powered_N"] + np.where(df[BY] == PROFILES[1], 1e6, 0))
+    split = plot_quantity_maps(apart, "peak_tension_powered_N", SPEC)
+    assert len(split.axes) == 4 and "colour scale per panel" in split._suptitle.get_text()
 
 
 def test_write_envelope_tables_and_figures_from_the_file(stored):
