@@ -188,7 +188,9 @@ def plot_best_designs(best: pd.DataFrame, spec: EnvelopeSpec, *, path: str | Pat
             ax.plot(group[spec.y], group[col], "-", color=colour, lw=1.2)
             ax.plot(group[spec.y][~edge], group[col][~edge], "o", color=colour, ms=3.5)
             ax.plot(group[spec.y][edge], group[col][edge], "^", mfc="none", mec=colour, ms=6.5, mew=1.3)
-        handles.append(Line2D([], [], color=colour, marker="o", ms=3.5, label=str(prof)))
+        none = group[bx].notna().sum() == 0  # drawn as nothing: the legend must say why
+        handles.append(Line2D([], [], color=colour, marker="o", ms=3.5,
+                              label=f"{prof}: no feasible design" if none else str(prof)))
     handles += [Line2D([], [], color="0.3", marker="o", ls="none", ms=3.5, label="interior optimum"),
                 Line2D([], [], color="0.3", marker="^", mfc="none", ls="none", ms=6.5,
                        label=f"optimum at the edge of the {AXIS_NAMES.get(spec.x, spec.x)} axis: extend it")]

@@ -208,6 +208,16 @@ def test_maps_hatch_exactly_the_infeasible_cells_and_label_every_mark(stored):
     assert "faded bar: infeasible design" in labels and any("near to far end" in t for t in labels)
 
 
+def test_best_designs_figure_says_when_a_profile_has_no_feasible_design(stored):
+    from sweeps.plots import plot_best_designs
+
+    _, out = stored
+    df, _ = storage.read_results(out)
+    tight = dataclasses.replace(SPEC, max_abs_aoa_deg=7.0)  # the neutral AoA is 8 deg and more: none feasible
+    labels = [t.get_text() for t in plot_best_designs(best_designs(df, tight), tight).legends[0].get_texts()]
+    assert labels[:2] == [f"{PROFILES[0]}: no feasible design", PROFILES[1]]
+
+
 def test_constraint_map_colours_each_cell_by_its_first_failed_constraint(stored):
     _, out = stored
     df, _ = storage.read_results(out)

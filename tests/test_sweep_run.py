@@ -219,7 +219,8 @@ def test_cli_runs_a_sweep_and_prints_where_the_outputs_are(sweep_file, tmp_path)
     res = _cli("sweep", "--from-table", str(out / "results.parquet"), "--max-aoa", "1")
     assert res.returncode == 0, res.stderr
     md = (out / "envelope" / "best_designs.md").read_text()
-    assert "powered tension <= 50 kN" not in md and "|AoA| <= 1 deg" in md  # the stored [envelope], then the flag
+    # the stored [envelope] (with the run's --max-powered-tension in it), then this call's flag
+    assert "powered tension <= 50 kN" in md and "|AoA| <= 1 deg" in md
     # a second run without --resume is refused, with the way out in the message
     res = _cli("sweep", str(sweep_file), "--out", str(out), "--no-progress")
     assert res.returncode == 2 and "pass --resume to continue that sweep or --overwrite" in res.stderr
