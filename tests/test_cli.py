@@ -114,8 +114,10 @@ def test_rerun_a_sweep_row_with_its_history(capsys, tmp_path):
     got = rec["summary"][0]
     assert rec["from_sweep"]["sim_id"] == 1 and "launch" in rec["scenarios"][0]["toml"]
     assert tomllib.loads(rec["scenarios"][0]["toml"])["launch"]["elevation_deg"] == 45.0
+    assert got["status"] == row["status"]
     for key in ("range_m", "flight_time_s", "peak_tension_N", "segments_deployed", "end_time_s"):
-        assert got[key] == pytest.approx(row[key], rel=1e-12, nan_ok=True), key
+        value = float("nan") if got[key] is None else got[key]  # JSON null is a NaN of the table
+        assert value == pytest.approx(row[key], rel=1e-12, nan_ok=True), key
     assert "largest relative difference 0" in stdout
     assert (tmp_path / "one" / "history.csv").is_file() and (tmp_path / "one" / "flight_path.png").is_file()
 

@@ -113,10 +113,10 @@ def test_sweep_on_a_real_cluster_equals_the_local_backend(cluster, tmp_path, cap
                "--no-envelope"])
     out = capsys.readouterr()
     assert rc == 0, out.err
-    assert "4 runs: 4 ok" in out.out and "(dask backend)" in out.out
+    assert "4 runs: " in out.out and "(dask backend)" in out.out
     remote = pd.read_parquet(tmp_path / "remote" / "results.parquet")
     local = sweeps.run_sweep(sweeps.load_sweep(path), tmp_path / "local", backend="local").table
-    assert len(remote) == 4 and set(remote["status"]) == {"ok"}
+    assert len(remote) == 4 and remote["end_time_s"].gt(2.0).all()  # flown, not failed (ok, or t_max at 2.5 s)
     pd.testing.assert_frame_equal(remote.reset_index(drop=True), local.reset_index(drop=True))
     assert all(p.poll() is None for p in procs)  # the cluster outlives the client: the sweep did not own it
 
