@@ -108,7 +108,8 @@ def _best_markers(ax, best: pd.DataFrame | None, spec: EnvelopeSpec, prof) -> No
 
 def _legend_handles(spec: EnvelopeSpec, contours: bool, best: bool) -> list:
     x = AXIS_NAMES.get(spec.x, spec.x)
-    handles = [Patch(facecolor="white", edgecolor="0.25", hatch=HATCH, label="infeasible (hatched)"),
+    handles = [Patch(facecolor="white", edgecolor="0.25", hatch=HATCH,
+                     label="infeasible (hatched; which limit: sweep_constraints.png)"),
                Patch(facecolor="0.85", edgecolor="0.6", label="no value: did not land or line not fully out (grey)")]
     if contours:
         handles.append(Line2D([], [], color="k", lw=0.6, alpha=0.6, label="contour lines of the quantity"))

@@ -198,7 +198,7 @@ def test_maps_hatch_exactly_the_infeasible_cells_and_label_every_mark(stored):
         assert hatched == pytest.approx(expected), prof
         assert expected > 0
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
-    assert labels[0] == "infeasible (hatched)" and labels[1].startswith("no value: did not land")
+    assert labels[0].startswith("infeasible (hatched") and labels[1].startswith("no value: did not land")
     assert any("edge of the elevation axis" in t for t in labels) and any("best feasible" in t for t in labels)
     assert any("contour" in t for t in labels)
     lay = plot_laydown(df, SPEC)
