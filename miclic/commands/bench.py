@@ -13,6 +13,8 @@ def add_arguments(p):
     p.add_argument("--case", type=int, default=1, choices=[1, 2, 3, 4], help="paper thrust case (default 1)")
     p.add_argument("--repeat", type=int, default=1, help="launches per batch size, >= 1; the best is reported")
     p.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
+    p.add_argument("--end", default="impact", choices=["impact", "rest"],
+                   help="integration.end of the workload (default impact: comparable with earlier figures)")
     p.add_argument("-o", "--out", type=Path, default=None, metavar="DIR",
                    help="also write the records to DIR/bench.jsonl (default: stdout only)")
 
@@ -29,7 +31,7 @@ def main(args) -> int:
     from tmm_taichi.bench import bench
 
     records = []
-    for record in bench(args.batch, args.arch, args.case, args.repeat, args.threads):
+    for record in bench(args.batch, args.arch, args.case, args.repeat, args.threads, args.end):
         print(json.dumps(record), flush=True)
         records.append(record)
     if path is not None:
