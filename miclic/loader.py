@@ -47,10 +47,11 @@ REMOVED_KEYS = {
 
 def shipped(prefix: str = "") -> list[str]:
     """Names of the TOML files shipped in miclic/scenarios (without .toml): scenarios when prefix
-    is "" (everything but the sweep files), sweeps when prefix is "sweep_"."""
+    is "" (everything but the sweep and calibration files), sweeps when prefix is "sweep_"."""
     root = resources.files("miclic") / "scenarios"
     names = [p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml")]
-    return sorted(n for n in names if (n.startswith(prefix) if prefix else not n.startswith("sweep_")))
+    study = ("sweep_", "calibrate_")  # study files, not scenarios
+    return sorted(n for n in names if (n.startswith(prefix) if prefix else not n.startswith(study)))
 
 
 def shipped_scenarios() -> list[str]:

@@ -20,7 +20,7 @@ TABLES = ("environment", "rocket", "rocket_aero", "thrust", "line", "ground", "p
 
 def scenario_to_toml(scenario: Scenario) -> str:
     """The scenario as TOML text: name, kind, then one table per noun (no based_on: complete)."""
-    lines = [f"name = {_value(scenario.name)}", f"kind = {_value(scenario.kind)}"]
+    lines = [f"name = {toml_value(scenario.name)}", f"kind = {toml_value(scenario.kind)}"]
     for table in TABLES:
         obj = getattr(scenario, table)
         lines.append("")
@@ -34,24 +34,25 @@ def scenario_to_toml(scenario: Scenario) -> str:
             if table == "line" and f.name == "sections":
                 sections = value
                 continue
-            lines.append(f"{f.name} = {_value(value)}")
+            lines.append(f"{f.name} = {toml_value(value)}")
         for sec in sections:
             lines += ["", "[[line.sections]]"]
-            lines += [f"{f.name} = {_value(getattr(sec, f.name))}" for f in dataclasses.fields(sec)]
+            lines += [f"{f.name} = {toml_value(getattr(sec, f.name))}" for f in dataclasses.fields(sec)]
     return "\n".join(lines) + "\n"
 
 
 def _thrust(curve: ThrustCurve) -> list[str]:
     # the table is written unscaled with its scale, so the loader rebuilds the same curve and scale
     k = curve.scale
-    points = ", ".join(f"[{_value(t)}, {_value(f / k)}]" for t, f in zip(curve.times_s, curve.thrust_N))
-    out = ["[thrust]", f"name = {_value(curve.name)}", f"table = [{points}]  # (time s, thrust N)"]
+    points = ", ".join(f"[{toml_value(t)}, {toml_value(f / k)}]" for t, f in zip(curve.times_s, curve.thrust_N))
+    out = ["[thrust]", f"name = {toml_value(curve.name)}", f"table = [{points}]  # (time s, thrust N)"]
     if k != 1.0:
-        out.append(f"scale = {_value(k)}")
+        out.append(f"scale = {toml_value(k)}")
     return out
 
 
-def _value(v: Any) -> str:
+def toml_value(v: Any) -> str:
+    """One Python value as TOML text (floats by repr, so they read back to the same double)."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int):
@@ -65,5 +66,5 @@ def _value(v: Any) -> str:
     if isinstance(v, str):
         return json.dumps(v)  # a TOML basic string: the same escapes
     if isinstance(v, (tuple, list)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {v!r} ({type(v).__name__}) as a TOML value")

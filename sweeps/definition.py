@@ -58,6 +58,7 @@ from miclic import ScenarioError, Scenario
 from miclic.loader import (apply_overrides, parse_key, resolve_scenario_path, resolve_toml, set_value, shipped,
                            thrust_from_spec)
 from miclic.thrust import ThrustCurve
+from .fields import expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown
 
 TOP_KEYS = ("name", "description", "base", "set", "design", "axes", "run", "envelope")
 AXIS_KEYS = ("key", "values", "linspace", "range")
@@ -491,24 +492,3 @@ def _freeze(v):
 def _clean(v: float) -> float:
     """20 + 3 * 0.1 -> 20.3, not 20.300000000000004 (columns read as the numbers the user wrote)."""
     return float(f"{v:.12g}")
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _expect(condition: bool, field_: str, value, allowed: str) -> None:
-    if not condition:
-        shown = "(missing)" if value is None else repr(value)
-        raise ScenarioError(f"{field_} = {shown} is invalid: must be {allowed}")
-
-
-def _reject_unknown(spec: Mapping, allowed, where: str) -> None:
-    for key in spec:
-        if key not in allowed:
-            name = f"{where}.{key}" if where else key
-            raise ScenarioError(f"{name} = {spec[key]!r} is invalid: unknown key; allowed keys are {', '.join(allowed)}")

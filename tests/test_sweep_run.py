@@ -20,9 +20,7 @@ from miclic import ScenarioError
 from miclic.outputs import SUMMARY_KEYS
 from sweeps import storage
 
-tmm = pytest.importorskip("tmm_taichi")
-if not hasattr(tmm, "simulate_batch"):
-    pytest.skip("tmm_taichi.simulate_batch is not available yet", allow_module_level=True)
+import tmm_taichi as tmm  # noqa: E402 -- a broken install must fail here, never skip
 
 # A short line (20 m explosive + 10 m rope) keeps each run cheap. rocket.diameter = 5 m is an
 # absurd rocket whose aerodynamic moment, over J = 12.8 kg m^2, is far too stiff for RK4 at
@@ -176,7 +174,6 @@ def test_resume_after_the_process_is_killed_between_batches(sweep_file, local_ru
 
 
 def test_dask_local_cluster_equals_in_process_and_survives_a_killed_worker(sweep_file, local_run, tmp_path):
-    pytest.importorskip("distributed")
     from sweeps.backends import DaskBackend
 
     defn = sweeps.load_sweep(sweep_file)
@@ -242,12 +239,16 @@ def test_cli_rejects_a_bad_sweep_file_before_running(tmp_path):
     assert res.returncode == 0 and "2788 runs" in res.stdout and "valid; nothing run" in res.stdout
 
 
-def test_cli_crosscheck_writes_a_per_quantity_table(sweep_file, tmp_path):
-    pytest.importorskip("exudyn")
+def test_cli_crosscheck_compares_a_diverged_run_too(sweep_file, tmp_path):
+    """K = 2 takes one run that TMM reports 'diverged' (rocket.diameter = 5 m, RK4 past its limit)
+    and one that landed. The implicit Exudyn reference flies the stiff rocket, so the status row
+    of the diverged run fails and the command exits 1: a wrong divergence is caught."""
     out = tmp_path / "cc"
     res = _cli("sweep", str(sweep_file), "--out", str(out), "--no-progress", "--no-envelope", "--crosscheck", "2")
-    assert res.returncode in (0, 1), res.stderr  # 1: a quantity out of tolerance (the table says which)
     table = pd.read_csv(out / "crosscheck_sweep.csv")
     assert {"quantity", "tmm", "reference_value", "abs_diff", "passed"} <= set(table.columns)
     assert table["case"].nunique() == 2 and "range_m" in set(table["quantity"])
-    assert table["case"].str.contains("rocket.diameter=0.13").all()  # only runs that landed are compared
+    stiff = table[table["case"].str.contains("rocket.diameter=5.0")]
+    status = stiff[stiff["quantity"].str.startswith("status")]
+    assert len(status) == 1 and status["quantity"].iloc[0].startswith("status (diverged / ")
+    assert res.returncode == (0 if table["passed"].all() else 1), res.stderr

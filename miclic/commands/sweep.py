@@ -236,26 +236,13 @@ def _print_paths(paths: dict) -> None:
 
 
 def _crosscheck_function():
-    """The comparison with the Exudyn reference lives in sweeps/crosscheck.py (its owner's API)."""
-    try:
-        from sweeps import crosscheck as cc
-    except ModuleNotFoundError as exc:
-        if exc.name == "sweeps.crosscheck":
-            raise ScenarioError("--crosscheck is not available in this version: the Exudyn comparison "
-                                "(sweeps/crosscheck.py) is not installed yet; run the sweep without --crosscheck") from None
-        raise
-    fn = getattr(cc, "crosscheck_sweep", None)
-    if fn is None:
-        raise ScenarioError("--crosscheck is not available: sweeps/crosscheck.py has no crosscheck_sweep function")
+    """The comparison with the Exudyn reference (sweeps.crosscheck.crosscheck_sweep), imported
+    before the sweep runs so that a broken install fails first."""
+    from sweeps.crosscheck import crosscheck_sweep
+
     def run_crosscheck(defn, run, args) -> int:
-        # only runs that landed: a diverged run has no reference value to agree with
-        landed = run.table[run.table["status"] == "ok"]
-        k = min(args.crosscheck, len(landed))
-        if k == 0:
-            print("cross-check skipped: no run of the sweep landed (status 'ok')")
-            return 1
-        if k < args.crosscheck:
-            print(f"cross-check on {k} points: only {k} runs landed")
-        return fn(defn, landed, k=k, out_dir=args.out)
+        # every status is sampled, runs that are not 'ok' always among them: a TMM run that
+        # wrongly diverges or times out must be compared too
+        return crosscheck_sweep(defn, run.table, k=min(args.crosscheck, len(run.table)), out_dir=args.out)
 
     return run_crosscheck

@@ -60,6 +60,7 @@ from miclic import Scenario, ScenarioError
 from miclic.loader import apply_overrides, parse_key, resolve_scenario_path, resolve_toml
 
 from ..reproduce import sensitivity as S
+from ..fields import expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown
 
 TOP_KEYS = ("name", "description", "base", "set", "variants", "parameters", "targets", "objective", "optimiser",
             "uncertainty", "run")
@@ -441,24 +442,3 @@ def _value_of(scenario: Scenario, key: str):
     for tok in parse_key(key):
         obj = obj[tok] if isinstance(tok, int) else getattr(obj, tok)
     return obj
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_num(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-
-
-def _expect(condition: bool, field_: str, value, allowed: str) -> None:
-    if not condition:
-        shown = "(missing)" if value is None else repr(value)
-        raise ScenarioError(f"{field_} = {shown} is invalid: must be {allowed}")
-
-
-def _reject_unknown(spec: Mapping, allowed, where: str) -> None:
-    for key in spec:
-        if key not in allowed:
-            name = f"{where}.{key}" if where else key
-            raise ScenarioError(f"{name} = {spec[key]!r} is invalid: unknown key; allowed keys are {', '.join(allowed)}")

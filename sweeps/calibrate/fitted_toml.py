@@ -15,6 +15,7 @@ from typing import Any, Mapping
 import miclic
 from miclic import ScenarioError
 from miclic.loader import THRUST_KEYS, parse_key
+from miclic.scenario_toml import toml_value
 
 
 def set_in(data: dict, key: str, value: Any) -> None:
@@ -30,24 +31,6 @@ def set_in(data: dict, key: str, value: Any) -> None:
     node[tokens[-1]] = value
 
 
-def _value(v: Any) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
 def _is_table_array(v) -> bool:
     return isinstance(v, list) and v and all(isinstance(x, Mapping) for x in v)
 
@@ -59,7 +42,7 @@ def dumps(data: Mapping[str, Any], header: str = "") -> str:
     def table(d: Mapping, prefix: str) -> None:
         for k, v in d.items():
             if not isinstance(v, Mapping) and not _is_table_array(v):
-                lines.append(f"{_key(k)} = {_value(v)}")
+                lines.append(f"{_key(k)} = {toml_value(v)}")
         for k, v in d.items():
             name = f"{prefix}{_key(k)}"
             if isinstance(v, Mapping):

@@ -63,7 +63,11 @@ def crosscheck_markdown(table: pd.DataFrame, runs=None, timing_df: pd.DataFrame 
              "Histories are compared at their common 0.01 s samples, dropping the samples where the two solvers "
              "have deployed a different number of segments and those within one step of a thrust breakpoint, the "
              "full deployment or a rope break (events whose times the solvers place less than a step apart). Runs "
-             "to rest are never compared point by point (docs/MODEL.md section 5).", "",
+             "to rest are never compared point by point (docs/MODEL.md section 5). The tail's history is compared while "
+             "the line pays out only: once the rope has caught it, the rope's end whips and is dragged back near the "
+             "box, and its path is not converged in the step (TMM alone, dt = 1e-3 s against 2.5e-4 s, differs by "
+             "1.6 m in x and 2.0 m in y on paper_2019 case 1). The same part of the line sets `laydown_near_m`, whose "
+             "tolerance is therefore wide (docs/MODEL_NOTES.md).", "",
              ]
     pick = table[table.case.str.startswith("paper") & (table.quantity == "energy_pickup_J")]
     if len(pick):

@@ -69,14 +69,14 @@ def _t(kind, measured=0.0, margin=3.0, unit="", note=""):
     return Tolerance(kind, measured, margin, unit, note)
 
 
-# Measured on paper_2019 cases 1 and 4 and baseline case 1 (model version 3, runs to the impact),
+# Measured on paper_2019 cases 1-4 and baseline case 1 (model version 3, runs to the impact),
 # TMM at dt = 1e-3 s against Exudyn at 5e-4 s, on 2026-12-16 (the largest of the three is
 # `measured`; docs/CROSSCHECK.md has each case's). Exudyn at 5e-4 s against 2.5e-4 s (baseline case 1)
 # moves every quantity by less than these, except the ground's ledger term (2.2e-4 of the motor's
 # work against 6.0e-4 measured here): the reference is converged in its step at this level.
 FLIGHT_TOLERANCES: dict[str, Tolerance] = {
     "range_m": _t("rel", 1.2e-5),
-    "flight_time_s": _t("rel", 6.5e-6),
+    "flight_time_s": _t("rel", 9.8e-6),
     "rocket_rest_x_m": _t("rel", 1.2e-5),
     "peak_tension_N": _t("rel", 2.9e-4),
     "peak_tension_time_s": _t("abs", 0.026, unit="s",
@@ -86,8 +86,8 @@ FLIGHT_TOLERANCES: dict[str, Tolerance] = {
     "full_deployment_time_s": _t("rel", 1.3e-5),
     "vy_at_full_deployment_mps": _t("abs", 1.5e-3, unit="m/s"),
     "max_abs_aoa_powered_deg": _t("abs", 2.8e-3, unit="deg"),
-    # the launch state's: identical in both (a floor, not a measured difference)
-    "peak_tail_acceleration_mps2": _t("rel", 1e-12),
+    # at the launch state in four cases (identical), later in case 3
+    "peak_tail_acceleration_mps2": _t("rel", 6.1e-7),
     "peak_arrest_force_N": _t("rel", 4.9e-5),
     "arrest_broken": _t("exact", unit="1"),
     # no measured case breaks its rope: one step of each solver (the break is tested in each solver)
@@ -96,12 +96,12 @@ FLIGHT_TOLERANCES: dict[str, Tolerance] = {
     # the section's rear end: not converged in dt in paper case 4 (TMM alone moves 0.33 m between
     # dt = 1e-3 s and 2.5e-4 s, docs/MODEL_NOTES.md), so its tolerance is wide
     "laydown_near_m": _t("abs", 0.16, unit="m"),
-    "laydown_far_m": _t("abs", 7.3e-4, unit="m"),
+    "laydown_far_m": _t("abs", 3.0e-3, unit="m"),
     "laydown_straightness": _t("abs", 1.5e-3, unit="1"),
-    "laydown_max_height_m": _t("abs", 0.10, unit="m"),
+    "laydown_max_height_m": _t("abs", 0.13, unit="m"),
     "energy_thrust_J": _t("of_thrust", 1.1e-4),
     "energy_aero_rocket_J": _t("of_thrust", 5.4e-6),
-    "energy_aero_line_J": _t("of_thrust", 7.0e-5),
+    "energy_aero_line_J": _t("of_thrust", 1.5e-4),
     "energy_ground_J": _t("of_thrust", 6.0e-4, margin=1.6),  # 1.6: within the mark, 1e-3 of the motor's work
     "energy_pickup_J": _t("of_thrust", 1.8e-6),
     "energy_arrest_J": _t("of_thrust", 5.4e-5),
@@ -111,9 +111,9 @@ FLIGHT_TOLERANCES: dict[str, Tolerance] = {
 
 #: History columns: max over the common samples (events dropped: compare.max_history_difference).
 HISTORY_TOLERANCES: dict[str, Tolerance] = {
-    "tension_N": _t("of_peak", 5.2e-3),
+    "tension_N": _t("of_peak", 6.6e-3),
     "x": _t("abs", 1.9e-3, unit="m"),
-    "y": _t("abs", 1.0e-3, unit="m"),
+    "y": _t("abs", 1.8e-3, unit="m"),
     # the tail only while the line pays out: once the rope has caught it, the rope's end whips
     # and is dragged back near the box, and its path is not converged in the step (TMM alone,
     # dt = 1e-3 s against 2.5e-4 s: 1.6 m in x, 2.0 m in y on paper_2019 case 1, 0.17 m on
