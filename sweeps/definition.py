@@ -9,9 +9,9 @@ A sweep file (see docs/SWEEPS.md and miclic/scenarios/sweep_default.toml):
     "integration.t_max" = 15.0
 
     [design]
-    kind = "grid"                       # "grid" (full factorial) or "lhs" (Latin hypercube)
-    samples = 200                       # lhs only
-    seed = 1                            # lhs only
+    kind = "grid"                       # "grid" (full factorial), "lhs" (Latin hypercube), or the
+    samples = 200                       # sensitivity designs "sobol" and "morris" (docs/SENSITIVITY.md)
+    seed = 1                            # lhs, sobol, morris
 
     [[axes]]
     key = "thrust"                      # paper cases by name or number, and .eng files
@@ -56,13 +56,16 @@ from miclic.loader import (apply_overrides, parse_key, resolve_scenario_path, re
 from miclic.thrust import ThrustCurve
 
 TOP_KEYS = ("name", "description", "base", "set", "design", "axes", "run", "envelope")
-AXIS_KEYS = ("key", "values", "linspace", "range")
-AXIS_SPECS = ("values", "linspace", "range")
-DESIGN_KEYS = ("kind", "samples", "seed")
-DESIGNS = ("grid", "lhs")
+AXIS_KEYS = ("key", "values", "linspace", "range", "bounds", "distribution", "mean", "std")
+AXIS_SPECS = ("values", "linspace", "range", "bounds")
+DISTRIBUTIONS = ("uniform", "log-uniform", "normal")
+DESIGN_KEYS = ("kind", "samples", "seed", "second_order", "levels", "outputs", "resamples", "confidence")
+DESIGNS = ("grid", "lhs", "sobol", "morris")
+SENSITIVITY_DESIGNS = ("sobol", "morris")
 RUN_KEYS = ("batch_size", "arch")
 ARCHS = ("cpu", "cuda")  # what tmm_taichi.init accepts
 THRUST_AXIS_KEYS = ("thrust", "thrust.case", "thrust.eng")
+THRUST_SCALE = "thrust.scale"  # a factor on the thrust (1: the table as given), not a profile axis
 RANGE_TOL = 1e-9  # relative to the step: range = [20, 60, 1] includes 60
 DEFAULT_BATCH_SIZE = 500
 MAX_RUNS = 50_000_000
@@ -110,13 +113,31 @@ ENVELOPE_KEYS = tuple(f.name for f in dataclasses.fields(EnvelopeSpec))
 
 
 @dataclass(frozen=True)
+class DesignOptions:
+    """The [design] settings of the sensitivity designs (sobol, morris; docs/SENSITIVITY.md).
+
+    `second_order` and `levels` decide the rows (they are in the fingerprint); `outputs`,
+    `resamples` and `confidence` only the analysis after the flights.
+    """
+
+    second_order: bool = False  # sobol: also the pairwise indices S2 (N (2D + 2) runs instead of N (D + 2))
+    levels: int = 4  # morris: levels p of the grid the trajectories walk on
+    outputs: tuple[str, ...] = ("range_m", "peak_tension_N")  # summary keys analysed
+    resamples: int = 1000  # bootstrap resamples of the confidence intervals
+    confidence: float = 0.95  # confidence level of the intervals
+
+
+@dataclass(frozen=True)
 class Axis:
     """One swept input: a dotted scenario key and its levels.
 
     `values` are what the results table shows (numbers, or thrust profile names). For a thrust
     axis `curves` holds the matching ThrustCurve of each value. `interval` is the continuous
-    range a Latin hypercube samples (axes given by `linspace` or `range` of non-integers); for
-    other axes the hypercube picks among the levels.
+    range a sampled design (lhs, sobol, morris) draws from (axes given by `linspace`, `range` or
+    `bounds` of a real-valued field); for other axes it picks among the levels. `distribution`
+    says how it draws: uniform or log-uniform over `interval`, or normal with `mean` and `std`
+    (truncated to `interval` when one is given). An axis given only by `bounds` or a distribution
+    has no levels (`values` is empty) and cannot be part of a grid.
     """
 
     key: str
@@ -125,15 +146,26 @@ class Axis:
     interval: tuple[float, float] | None = None
     curves: tuple[ThrustCurve, ...] | None = None
     unit: str = ""
+    distribution: str = "uniform"
+    mean: float | None = None
+    std: float | None = None
 
     @property
     def is_thrust(self) -> bool:
         return self.curves is not None
 
+    @property
+    def is_continuous(self) -> bool:
+        """Drawn from a continuous distribution (else: one of `values`)."""
+        return self.interval is not None or self.distribution == "normal"
+
     def apply(self, scenario: Scenario, value: Any, base_dir: Path | None = None) -> Scenario:
         """The scenario with this axis set to `value` (a display value of this axis)."""
         if self.curves is not None:
-            return dataclasses.replace(scenario, thrust=self.curves[self.values.index(value)])
+            curve = self.curves[self.values.index(value)]
+            if scenario.thrust.scale != curve.scale:  # a thrust.scale set before (axis or [set]) stays
+                curve = curve.scaled(scenario.thrust.scale)
+            return dataclasses.replace(scenario, thrust=curve)
         return set_value(scenario, self.key, value, base_dir)
 
 
@@ -150,6 +182,7 @@ class SweepDefinition:
     design: str = "grid"
     samples: int | None = None
     seed: int = 0
+    options: DesignOptions = DesignOptions()
     batch_size: int = DEFAULT_BATCH_SIZE
     arch: str = "cpu"
     envelope: EnvelopeSpec = EnvelopeSpec()
@@ -164,9 +197,7 @@ class SweepDefinition:
 
     @property
     def n_runs(self) -> int:
-        if self.design == "lhs":
-            return int(self.samples)
-        return math.prod(len(a.values) for a in self.axes)
+        return design_runs(self.design, self.samples, self.options, self.axes)
 
     @property
     def columns(self) -> tuple[str, ...]:
@@ -180,13 +211,26 @@ class SweepDefinition:
         return {
             "name": self.name, "description": self.description, "base": self.base, "base_sha256": self.base_sha256,
             "set": {k: _jsonable(v) for k, v in self.fixed},
-            "design": {"kind": self.design, "samples": self.samples, "seed": self.seed},
+            "design": self._design_dict(),
             "axes": [{"key": a.key, "spec": a.spec, "values": [_jsonable(v) for v in a.values],
-                      "interval": a.interval, "unit": a.unit} for a in self.axes],
+                      "interval": a.interval, "unit": a.unit,
+                      **({} if a.distribution == "uniform" else
+                         {"distribution": a.distribution, "mean": a.mean, "std": a.std})} for a in self.axes],
             "run": {"batch_size": self.batch_size, "arch": self.arch},
             "envelope": dataclasses.asdict(self.envelope),
             "n_runs": self.n_runs, "source_path": self.source_path, "source_text": self.source_text,
+            **({"analysis": {k: _jsonable(getattr(self.options, k)) for k in ("outputs", "resamples", "confidence")}}
+               if self.design in SENSITIVITY_DESIGNS else {}),
         }
+
+    def _design_dict(self) -> dict[str, Any]:
+        """The row-deciding design settings (grid and lhs: as before the sensitivity designs)."""
+        d = {"kind": self.design, "samples": self.samples, "seed": self.seed}
+        if self.design == "sobol":
+            d["second_order"] = self.options.second_order
+        elif self.design == "morris":
+            d["levels"] = self.options.levels
+        return d
 
     @property
     def fingerprint(self) -> str:
@@ -204,6 +248,18 @@ def _jsonable(v):
     if isinstance(v, tuple):
         return [_jsonable(x) for x in v]
     return v
+
+
+def design_runs(kind: str, samples: int | None, options: DesignOptions, axes) -> int:
+    """Runs of a design: Saltelli's N (D + 2) (N (2D + 2) with S2), Morris's N (D + 1) for D axes."""
+    d = len(axes)
+    if kind == "lhs":
+        return int(samples)
+    if kind == "sobol":
+        return int(samples) * ((2 * d if options.second_order else d) + 2)
+    if kind == "morris":
+        return int(samples) * (d + 1)
+    return math.prod(len(a.values) for a in axes)
 
 
 # -- loading ----------------------------------------------------------------------------------
@@ -273,22 +329,7 @@ def sweep_from_dict(data: Mapping[str, Any], *, source_path: Path | None = None,
         fixed_keys = [fk for fk, _ in fixed]
         _expect(key not in fixed_keys, f"axes[{k}].key", key, "a key not also fixed in [set]")
 
-    # design
-    design_spec = data.get("design", {})
-    _expect(isinstance(design_spec, Mapping), "design", design_spec, "a table with kind, samples, seed")
-    _reject_unknown(design_spec, DESIGN_KEYS, "design")
-    kind = design_spec.get("kind", "grid")
-    _expect(kind in DESIGNS, "design.kind", kind, "'grid' or 'lhs'")
-    samples = design_spec.get("samples")
-    seed = design_spec.get("seed", 0)
-    _expect(_is_int(seed) and seed >= 0, "design.seed", seed, "an integer >= 0")
-    if kind == "lhs":
-        _expect(_is_int(samples) and 1 <= samples <= MAX_RUNS, "design.samples", samples,
-                f"an integer between 1 and {MAX_RUNS} (number of Latin hypercube points)")
-    else:
-        _expect(samples is None, "design.samples", samples, "absent for kind = 'grid' (the grid has every combination)")
-        n = math.prod(len(a.values) for a in axes)
-        _expect(n <= MAX_RUNS, "axes", f"{n} grid points", f"at most {MAX_RUNS} runs")
+    kind, samples, seed, options = _design_from_spec(data.get("design", {}), axes)
 
     # run settings
     run_spec = data.get("run", {})
@@ -312,8 +353,77 @@ def sweep_from_dict(data: Mapping[str, Any], *, source_path: Path | None = None,
     return SweepDefinition(
         name=name, description=description, base=base, base_path=str(base_path), base_sha256=base_sha,
         fixed=tuple((k, _freeze(v)) for k, v in fixed), axes=tuple(axes), design=kind,
-        samples=samples if kind == "lhs" else None, seed=seed, batch_size=batch_size, arch=arch,
+        samples=samples, seed=seed, options=options, batch_size=batch_size, arch=arch,
         envelope=envelope, source_path=str(source_path or ""), source_text=source_text)
+
+
+def _design_from_spec(spec: Any, axes: list[Axis]) -> tuple[str, int | None, int, DesignOptions]:
+    """design.kind, samples, seed and the sensitivity options, checked against the axes."""
+    _expect(isinstance(spec, Mapping), "design", spec, "a table with kind, samples, seed")
+    _reject_unknown(spec, DESIGN_KEYS, "design")
+    kind = spec.get("kind", "grid")
+    _expect(kind in DESIGNS, "design.kind", kind, "'grid', 'lhs', 'sobol' or 'morris'")
+    samples = spec.get("samples")
+    seed = spec.get("seed", 0)
+    _expect(_is_int(seed) and seed >= 0, "design.seed", seed, "an integer >= 0")
+    if kind == "grid":
+        _expect(samples is None, "design.samples", samples, "absent for kind = 'grid' (the grid has every combination)")
+        for k, a in enumerate(axes):
+            _expect(a.values and a.distribution == "uniform", f"axes[{k}]", a.key,
+                    "an axis with levels (values, linspace or range, no distribution) for kind = 'grid'; "
+                    "bounds and distributions are for the sampled designs lhs, sobol, morris")
+    elif kind == "lhs":
+        _expect(_is_int(samples) and 1 <= samples <= MAX_RUNS, "design.samples", samples,
+                f"an integer between 1 and {MAX_RUNS} (number of Latin hypercube points)")
+    elif kind == "sobol":
+        _expect(_is_int(samples) and samples >= 2 and samples & (samples - 1) == 0, "design.samples", samples,
+                "a power of 2 >= 2 (Saltelli's base sample N on Sobol' points; the design has N (D + 2) runs), "
+                "e.g. 1024")
+    else:
+        _expect(_is_int(samples) and samples >= 2, "design.samples", samples,
+                "an integer >= 2 (number of Morris trajectories; the design has samples x (axes + 1) runs)")
+        for k, a in enumerate(axes):
+            _expect(a.distribution != "normal" or a.interval is not None, f"axes[{k}].distribution", a.distribution,
+                    "bounded for kind = 'morris' (its levels include the 0 and 1 quantiles): give bounds = [low, high] "
+                    "to truncate the normal, or use kind = 'sobol'")
+    options = {}
+    for key in ("second_order", "levels", "outputs", "resamples", "confidence"):
+        if key not in spec:
+            continue
+        value = spec[key]
+        only = "sobol" if key == "second_order" else "morris" if key == "levels" else None
+        allowed_kinds = (only,) if only else SENSITIVITY_DESIGNS
+        _expect(kind in allowed_kinds, f"design.{key}", value,
+                f"absent for kind = {kind!r} (it is a setting of {' and '.join(allowed_kinds)})")
+        options[key] = value
+    if "second_order" in options:
+        _expect(isinstance(options["second_order"], bool), "design.second_order", options["second_order"],
+                "true or false")
+    if "levels" in options:
+        p = options["levels"]
+        _expect(_is_int(p) and 2 <= p <= 100 and p % 2 == 0, "design.levels", p,
+                "an even integer between 2 and 100 (Morris's grid levels; even gives equally likely steps)")
+    if "outputs" in options:
+        out = options["outputs"]
+        _expect(isinstance(out, list) and out and all(isinstance(s, str) for s in out), "design.outputs", out,
+                "a non-empty array of summary keys, e.g. ['range_m', 'peak_tension_N']")
+        numeric = [k for k in miclic.SUMMARY_KEYS if k != "status"]
+        for s in out:
+            _expect(s in numeric, "design.outputs", s, f"a numeric summary key, one of {', '.join(numeric)}")
+        _expect(len(set(out)) == len(out), "design.outputs", out, "an array that names each output once")
+        options["outputs"] = tuple(out)
+    if "resamples" in options:
+        r = options["resamples"]
+        _expect(_is_int(r) and 10 <= r <= 100_000, "design.resamples", r,
+                "an integer between 10 and 100000 (bootstrap resamples of the confidence intervals)")
+    if "confidence" in options:
+        c = options["confidence"]
+        _expect(_is_num(c) and 0.5 <= c < 1, "design.confidence", c, "a number >= 0.5 and < 1, e.g. 0.95")
+        options["confidence"] = float(c)
+    opts = DesignOptions(**options)
+    n = design_runs(kind, samples, opts, axes)
+    _expect(n <= MAX_RUNS, "design", f"{n} runs", f"at most {MAX_RUNS} runs")
+    return kind, samples, seed, opts
 
 
 def _axis_from_spec(spec: Any, where: str, scenario: Scenario, base_dir: Path) -> Axis:
@@ -322,12 +432,34 @@ def _axis_from_spec(spec: Any, where: str, scenario: Scenario, base_dir: Path) -
     key = spec.get("key")
     _expect(isinstance(key, str) and key, f"{where}.key", key, "a dotted scenario key, e.g. launch.elevation_deg")
     given = [s for s in AXIS_SPECS if s in spec]
+    dist = spec.get("distribution", "uniform")
+    _expect(dist in DISTRIBUTIONS, f"{where}.distribution", dist, "'uniform', 'log-uniform' or 'normal'")
+    if dist == "normal":
+        for name in ("mean", "std"):
+            _expect(name in spec, f"{where}.{name}", None, "a number: distribution = 'normal' needs mean and std")
+        _expect(_is_num(spec["mean"]), f"{where}.mean", spec["mean"], "a finite number")
+        _expect(_is_num(spec["std"]) and spec["std"] > 0, f"{where}.std", spec["std"], "a finite number > 0")
+        _expect(given in ([], ["bounds"]), where, {k: spec[k] for k in given},
+                "at most bounds = [low, high] (a truncation) next to distribution = 'normal', mean and std")
+        if not given:
+            given = ["distribution"]
+    else:
+        for name in ("mean", "std"):
+            _expect(name not in spec, f"{where}.{name}", spec.get(name), "absent unless distribution = 'normal'")
     _expect(len(given) == 1, where, {k: spec[k] for k in given} or dict(spec),
-            "exactly one of values, linspace = [start, stop, n], range = [start, stop, step]")
+            "exactly one of values, linspace = [start, stop, n], range = [start, stop, step], bounds = [low, high] "
+            "(or distribution = 'normal' with mean and std)")
     kind = given[0]
-    raw = spec[kind]
+    raw = spec.get(kind)
     interval = None
-    if kind == "values":
+    if kind in ("bounds", "distribution"):
+        if kind == "bounds":
+            _expect(isinstance(raw, list) and len(raw) == 2 and all(_is_num(x) for x in raw) and raw[0] < raw[1],
+                    f"{where}.bounds", raw, "[low, high] with numbers low < high")
+            interval = (float(raw[0]), float(raw[1]))
+        values = []  # no levels: only a sampled design draws this axis
+        checks = [*(interval or ()), *([float(spec["mean"])] if dist == "normal" else [])]
+    elif kind == "values":
         _expect(isinstance(raw, list) and len(raw) > 0, f"{where}.values", raw, "a non-empty array")
         values = list(raw)
     elif kind == "linspace":
@@ -350,16 +482,33 @@ def _axis_from_spec(spec: Any, where: str, scenario: Scenario, base_dir: Path) -
         _expect(count <= MAX_RUNS, f"{where}.range", raw, f"at most {MAX_RUNS} values")
         values = [_clean(a + k * step) for k in range(count)]
         interval = (float(min(values)), float(max(values)))
-    if key in THRUST_AXIS_KEYS or key.startswith("thrust"):
+    if key in THRUST_AXIS_KEYS or (key.startswith("thrust") and key != THRUST_SCALE):
+        _expect(dist == "uniform" and kind not in ("bounds", "distribution"), where, key,
+                "values = [...] for a thrust-profile axis (no bounds or distribution)")
         return _thrust_axis(key, values, kind, where, base_dir)
 
     tokens = parse_key(key)
-    meta = _field_meta(scenario, tokens)
+    # thrust.scale is a number like any other field, recorded on the curve (which has no field metadata)
+    meta = {"unit": "1"} if key == THRUST_SCALE else _field_meta(scenario, tokens)
     unit = meta.get("unit", "")
+    continuous_only = kind in ("bounds", "distribution")
     if meta.get("integer") or "unit" not in meta:
-        interval = None  # integer or non-numeric field: a hypercube picks among the levels
+        _expect(not continuous_only and dist == "uniform", f"{where}.{'distribution' if dist != 'uniform' else kind}",
+                dist if dist != "uniform" else raw, f"levels (values, linspace or range) for {key}: "
+                "bounds and distributions need a real-valued scenario field")
+        interval = None  # integer or non-numeric field: a sampled design picks among the levels
+    if dist == "log-uniform":
+        _expect(interval is not None and interval[0] > 0, f"{where}.distribution", dist,
+                "used with an interval of positive numbers (bounds, linspace or range with low > 0)")
     if "unit" in meta and all(_is_num(v) for v in values):
         values = [int(v) if meta.get("integer") and float(v).is_integer() else float(v) for v in values]
+    if continuous_only:
+        for v in checks:
+            try:
+                set_value(scenario, key, v, base_dir)
+            except ScenarioError as exc:
+                if str(exc).startswith(f"{key} = ") or "unknown key" in str(exc) or "index" in str(exc):
+                    raise ScenarioError(f"{where} ({key}): {exc}") from None
     for k, v in enumerate(values):
         _expect(isinstance(v, (int, float, str, bool, list)), f"{where}.{kind}[{k}]", v,
                 "a number, string, boolean or array as the key's TOML value would be")
@@ -373,7 +522,9 @@ def _axis_from_spec(spec: Any, where: str, scenario: Scenario, base_dir: Path) -
                 raise ScenarioError(f"{where} ({key}): {exc}") from None
     if len({json.dumps(v, sort_keys=True) for v in values}) != len(values):
         raise ScenarioError(f"{where}.{kind} = {raw!r} is invalid: must not repeat a value")
-    return Axis(key=key, values=tuple(_freeze(v) for v in values), spec=kind, interval=interval, unit=unit)
+    return Axis(key=key, values=tuple(_freeze(v) for v in values), spec=kind, interval=interval, unit=unit,
+                distribution=dist, mean=float(spec["mean"]) if dist == "normal" else None,
+                std=float(spec["std"]) if dist == "normal" else None)
 
 
 def _thrust_axis(key: str, values: list, kind: str, where: str, base_dir: Path) -> Axis:

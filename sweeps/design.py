@@ -1,21 +1,32 @@
-"""Designs: the table of sweep points (full grid or seeded Latin hypercube), batches, and the
-Scenario of each point.
+"""Designs, the one sampling module: the table of sweep points (full grid, Latin hypercube,
+Saltelli's Sobol design, Morris trajectories), batches, and the Scenario of each point.
 
 `points(defn)` returns a DataFrame indexed by `sim_id` (0..n-1, in design order) with one
 column per axis, named by its dotted key, holding the value shown in the results (numbers, or
-the thrust profile name). The grid varies the last axis fastest. The Latin hypercube splits
-each axis into `samples` equal strata and takes one point per stratum, in a random order per
-axis (numpy's PCG64 seeded by `design.seed`, so the same file gives the same points): a
-continuous axis (`linspace`/`range` of a real-valued field) is sampled uniformly inside its
-stratum, an axis of levels (`values`, thrust profiles, integer fields) takes the level the
-stratum falls on, so every level appears as evenly as the sample count allows.
+the thrust profile name). The grid varies the last axis fastest.
+
+The sampled designs first draw points in the unit cube (`unit_sample`), every draw seeded by
+`design.seed` so the same file gives the same points:
+
+- lhs: `scipy.stats.qmc.LatinHypercube`: each axis cut into `samples` equal strata, one point
+  per stratum, in a random order per axis;
+- sobol: SALib's Saltelli scheme on scrambled Sobol' points (`SALib.sample.sobol`), N (D + 2)
+  rows (N (2D + 2) with second-order indices) in the order `SALib.analyze.sobol` expects;
+- morris: SALib's Morris trajectories (`SALib.sample.morris`) on a grid of `levels` levels,
+  N (D + 1) rows.
+
+`to_values` then maps each unit coordinate u to the axis: a continuous axis through the
+quantile function of its distribution (uniform or log-uniform over its interval, normal with
+its mean and std, truncated to its interval when it has one); an axis of levels (`values`,
+thrust profiles, integer fields) takes level floor(u x number of levels), so in a hypercube
+every level appears as evenly as the sample count allows.
 """
 
 from __future__ import annotations
 
 import itertools
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple, Sequence
 
 import numpy as np
 import pandas as pd
@@ -23,7 +34,7 @@ import pandas as pd
 from miclic import Scenario, ScenarioError
 from miclic.loader import apply_overrides
 
-from .definition import SweepDefinition
+from .definition import Axis, SweepDefinition
 
 
 class Batch(NamedTuple):
@@ -43,30 +54,61 @@ def points(defn: SweepDefinition) -> pd.DataFrame:
     if defn.design == "grid":
         rows = list(itertools.product(*(a.values for a in defn.axes)))
         df = pd.DataFrame(rows, columns=list(defn.columns))
-    elif defn.design == "lhs":
-        df = pd.DataFrame(latin_hypercube(defn))
-    else:  # pragma: no cover (the definition checks the kind)
-        raise ScenarioError(f"design.kind = {defn.design!r} is invalid: must be 'grid' or 'lhs'")
+    else:
+        u = unit_sample(defn)
+        df = pd.DataFrame({axis.key: to_values(axis, u[:, j]) for j, axis in enumerate(defn.axes)})
     df.index = pd.RangeIndex(len(df), name="sim_id")
     return df
 
 
-def latin_hypercube(defn: SweepDefinition) -> dict[str, list]:
-    """Column -> values of a seeded Latin hypercube of `defn.samples` points."""
-    n = int(defn.samples)
-    rng = np.random.default_rng(defn.seed)
-    out: dict[str, list] = {}
-    for axis in defn.axes:
-        strata = rng.permutation(n)
-        u = (strata + rng.random(n)) / n  # one point in each of the n strata, in [0, 1)
-        if axis.interval is not None:
-            lo, hi = axis.interval
-            out[axis.key] = [float(f"{lo + (hi - lo) * x:.12g}") for x in u]
+def unit_sample(defn: SweepDefinition) -> np.ndarray:
+    """The sampled design's points in the unit cube, shape (n_runs, axes), in sim_id order."""
+    d, n, seed = len(defn.axes), int(defn.samples), defn.seed
+    if defn.design == "lhs":
+        return unit_latin_hypercube(n, d, seed)
+    problem = salib_problem(defn)
+    if defn.design == "sobol":
+        from SALib.sample import sobol
+        return sobol.sample(problem, n, calc_second_order=defn.options.second_order, scramble=True, seed=seed)
+    if defn.design == "morris":
+        from SALib.sample import morris
+        return morris.sample(problem, n, num_levels=defn.options.levels, seed=seed)
+    raise ScenarioError(f"design.kind = {defn.design!r} is invalid: must be 'lhs', 'sobol' or 'morris' "
+                        "for a sampled design")  # the definition checks the kind: a grid never comes here
+
+
+def unit_latin_hypercube(n: int, d: int, seed: int) -> np.ndarray:
+    """n seeded Latin-hypercube points in [0, 1)^d: one point in each of n equal strata per axis."""
+    from scipy.stats import qmc  # scipy.stats takes seconds to import: only for the sampled designs
+    return qmc.LatinHypercube(d=d, seed=np.random.default_rng(seed)).random(n)
+
+
+def salib_problem(defn: SweepDefinition) -> dict[str, Any]:
+    """SALib's problem over the unit cube: its samplers and estimators work there, and
+    `to_values` maps to the axes (so levels and every distribution go through one path)."""
+    return {"num_vars": len(defn.axes), "names": list(defn.columns), "bounds": [[0.0, 1.0]] * len(defn.axes)}
+
+
+def to_values(axis: Axis, u: Sequence[float]) -> list:
+    """The axis values at unit coordinates u (its distribution's quantiles, or its levels)."""
+    u = np.asarray(u, dtype=float)
+    if not axis.is_continuous:
+        idx = np.minimum((u * len(axis.values)).astype(int), len(axis.values) - 1)
+        return [axis.values[i] for i in idx]
+    if axis.distribution == "normal":
+        from scipy import stats
+        if axis.interval is None:
+            x = stats.norm.ppf(u, loc=axis.mean, scale=axis.std)
         else:
-            levels = axis.values
-            idx = np.minimum((u * len(levels)).astype(int), len(levels) - 1)
-            out[axis.key] = [levels[i] for i in idx]
-    return out
+            lo, hi = ((b - axis.mean) / axis.std for b in axis.interval)
+            x = stats.truncnorm.ppf(u, lo, hi, loc=axis.mean, scale=axis.std)
+    elif axis.distribution == "log-uniform":
+        lo, hi = axis.interval
+        x = lo * (hi / lo) ** u
+    else:
+        lo, hi = axis.interval
+        x = lo + (hi - lo) * u
+    return [float(f"{v:.12g}") for v in x]  # columns read as numbers, not 20.300000000000004
 
 
 def batches(n_runs: int, batch_size: int) -> list[Batch]:

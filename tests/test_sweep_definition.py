@@ -162,8 +162,8 @@ BAD = [
      "axes[0].values[0] = 'nope.eng' is invalid: must be an existing .eng file"),
     ("lhs without samples", 'base = "paper_2019"\n[design]\nkind = "lhs"\n[[axes]]\nkey = "launch.speed"\nrange = [3, 6, 1]\n',
      "design.samples = (missing) is invalid: must be an integer between 1"),
-    ("unknown design", 'base = "paper_2019"\n[design]\nkind = "sobol"\n[[axes]]\nkey = "launch.speed"\nvalues = [3]\n',
-     "design.kind = 'sobol' is invalid: must be 'grid' or 'lhs'"),
+    ("unknown design", 'base = "paper_2019"\n[design]\nkind = "fast"\n[[axes]]\nkey = "launch.speed"\nvalues = [3]\n',
+     "design.kind = 'fast' is invalid: must be 'grid', 'lhs', 'sobol' or 'morris'"),
     ("bad batch size", 'base = "paper_2019"\n[run]\nbatch_size = 0\n[[axes]]\nkey = "launch.speed"\nvalues = [3]\n',
      "run.batch_size = 0 is invalid: must be an integer between 1"),
     ("bad envelope limit", 'base = "paper_2019"\n[envelope]\nmax_peak_tension_N = -1\n[[axes]]\nkey = "launch.speed"\n'
