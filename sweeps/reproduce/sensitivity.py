@@ -25,6 +25,7 @@ import pandas as pd
 
 import miclic
 
+from ..design import unit_latin_hypercube
 from . import metrics as M
 from . import paper
 
@@ -129,18 +130,18 @@ def oat_variants(params: Sequence[Parameter], printed_burn: bool = True) -> list
 
 def lhs_variants(params: Sequence[Parameter], n: int, seed: int, around: Mapping[str, float] | None = None,
                  shrink: float = 0.2, prefix: str = "lhs") -> list[Variant]:
-    """n Latin-hypercube points in the parameters' boxes; with `around`, in boxes of +-shrink x
-    (high - low) about those values, clipped to the full box."""
-    rng = np.random.default_rng(seed)
+    """n Latin-hypercube points (the sweeps' one hypercube, `sweeps.design`) in the parameters'
+    boxes; with `around`, in boxes of +-shrink x (high - low) about those values, clipped to the
+    full box."""
+    unit = unit_latin_hypercube(n, len(params), seed)
     out = []
     cols = {}
-    for p in params:
+    for j, p in enumerate(params):
         lo, hi = p.low, p.high
         if around is not None:
             half = shrink * (p.high - p.low)
             lo, hi = max(p.low, around[p.key] - half), min(p.high, around[p.key] + half)
-        u = (rng.permutation(n) + rng.random(n)) / n
-        cols[p.key] = lo + u * (hi - lo)
+        cols[p.key] = lo + unit[:, j] * (hi - lo)
     for i in range(n):
         out.append(Variant(f"{prefix}{i}", {k: float(round(v[i], 5)) for k, v in cols.items()}))
     return out
