@@ -1,4 +1,5 @@
-"""`miclic sweep`: run a design-space sweep, write Parquet results, envelope tables and figures.
+"""`miclic sweep`: run a design-space sweep, write Parquet results, envelope tables and figures
+(a grid), or the sensitivity indices (a sobol or morris design, docs/SENSITIVITY.md).
 
 With no arguments it runs miclic/scenarios/sweep_default.toml (4 thrust profiles x 41 elevations
 x 17 explosive linear masses = 2788 runs) into ./results/. A thin wrapper over `sweeps`.
@@ -27,6 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "  miclic sweep --backend dask --workers 4       # a local Dask cluster\n"
         "  miclic sweep --scheduler tcp://head:8786      # an existing Dask cluster\n"
         "  miclic sweep --from-table results/results.parquet --max-tension 30000   # envelope only\n"
+        "  miclic sweep sweep_sensitivity_baseline -o runs/sens   # Sobol indices with intervals\n"
         "  miclic sweep --dry-run                        # validate and count, run nothing\n"
         "see docs/SWEEPS.md for the sweep file format")
     parser.add_argument("sweep", nargs="?", default="sweep_default",
@@ -51,7 +53,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-aoa", type=float, default=None, metavar="DEG",
                         help="envelope: powered-flight |angle of attack| limit in deg (default: sweep file, else 10)")
     parser.add_argument("--from-table", type=Path, default=None, metavar="RESULTS",
-                        help="only (re)write the envelope tables and figures of a stored results.parquet")
+                        help="only (re)write the envelope tables and figures of a stored results.parquet "
+                             "(a sobol or morris sweep: its sensitivity tables and figures)")
     parser.add_argument("--no-envelope", action="store_true", help="skip the envelope tables and figures")
     parser.add_argument("--crosscheck", type=int, default=None, metavar="K",
                         help="also run the Exudyn reference on K sweep points and write a per-quantity difference table")
@@ -67,6 +70,8 @@ def main(args: argparse.Namespace) -> int:
     if args.from_table is not None:
         table = args.from_table
         out = args.out or (table if table.is_dir() else table.parent)
+        if _stored_design(table) in ("sobol", "morris"):
+            return _write_sensitivity(table, out)
         paths = write_envelope(table, out, max_peak_tension_N=args.max_tension, max_abs_aoa_deg=args.max_aoa)
         _print_paths(paths)
         return 0
@@ -83,12 +88,19 @@ def main(args: argparse.Namespace) -> int:
             raise ScenarioError(f"--crosscheck = {args.crosscheck} is invalid: must be between 1 and {defn.n_runs}")
     batch = args.batch_size or defn.batch_size
     n_batches = -(-defn.n_runs // batch)
-    print(f"sweep '{defn.name}': {defn.n_runs} runs ({' x '.join(str(len(a.values)) for a in defn.axes)}"
-          f"{' grid' if defn.design == 'grid' else f' Latin hypercube, seed {defn.seed}'}) in {n_batches} batches "
-          f"of up to {batch}")
+    designs = {"grid": f"{' x '.join(str(len(a.values)) for a in defn.axes)} grid",
+               "lhs": f"Latin hypercube, seed {defn.seed}",
+               "sobol": f"Sobol design over {len(defn.axes)} inputs, N = {defn.samples}, seed {defn.seed}",
+               "morris": f"Morris design over {len(defn.axes)} inputs, {defn.samples} trajectories, seed {defn.seed}"}
+    print(f"sweep '{defn.name}': {defn.n_runs} runs ({designs[defn.design]}) in {n_batches} batches of up to {batch}")
     if args.dry_run:
         sweeps.validate_points(defn)
         for a in defn.axes:
+            if a.is_continuous and defn.design != "grid":
+                shown = (f"normal, mean {a.mean:g}, std {a.std:g}" if a.distribution == "normal" else
+                         f"{a.distribution} on [{a.interval[0]:g}, {a.interval[1]:g}]")
+                print(f"  {a.key} [{a.unit}]: {shown}")
+                continue
             shown = ", ".join(map(str, a.values[:6])) + (", ..." if len(a.values) > 6 else "")
             print(f"  {a.key} [{a.unit}]: {len(a.values)} values: {shown}")
         print("valid; nothing run (--dry-run)")
@@ -128,7 +140,11 @@ def main(args: argparse.Namespace) -> int:
         print(f"ran {run.runs_now} runs in {wall:.1f} s: {run.runs_now / wall:.1f} runs/s ({backend} backend)")
         _print_overhead(run, wall, backend)
     print(f"results: {args.out / 'results.parquet'} and {args.out / 'results.csv'} (units: {args.out / 'units.csv'})")
-    if not args.no_envelope and defn.design != "grid":
+    if defn.design in ("sobol", "morris"):
+        code = _write_sensitivity(args.out, args.out, defn)
+        if code:
+            return code
+    elif not args.no_envelope and defn.design != "grid":
         print("envelope skipped: its tables and maps need a grid over elevation and linear mass "
               "(this sweep is a Latin hypercube; analyse results.parquet directly)")
     elif not args.no_envelope:
@@ -159,6 +175,29 @@ def _print_overhead(run, wall: float, backend: str) -> None:
         line += (f"; {wall * cores / run.segment_stages * 1e9:.1f} ns per segment-stage over the wall time "
                  f"({run.kernel_s * cores / run.segment_stages * 1e9:.1f} in the kernel; {cores} cores)")
     print(line)
+
+
+def _stored_design(table: Path) -> str | None:
+    from sweeps.storage import read_results
+    _, meta = read_results(table)
+    return ((meta.get("sweep") or {}).get("design") or {}).get("kind")
+
+
+def _write_sensitivity(results: Path, out: Path, defn=None) -> int:
+    """The sensitivity tables and figures from the stored results.parquet (docs/SENSITIVITY.md)."""
+    from sweeps.sensitivity import write_sensitivity
+    result, paths = write_sensitivity(results, out, defn)
+    for o, why in result.refused.items():
+        print(f"sensitivity: {o} not analysed: {why}")
+    for w in result.warnings:
+        print(f"sensitivity: warning: {w}")
+    for o in result.analysed:
+        top = result.table(o).iloc[0]
+        what = f"ST {top['ST']:.3f}" if result.kind == "sobol" else f"mu* {top['mu_star']:.4g}"
+        print(f"sensitivity: {o}: most influential {top['input']} ({what})")
+    print(f"sensitivity tables: {paths['sensitivity.md']} and {paths['indices.csv']}; figures: "
+          f"{', '.join(str(p) for k, p in paths.items() if k.endswith('.png'))}")
+    return 0
 
 
 def _print_paths(paths: dict) -> None:

@@ -1,0 +1,378 @@
+"""Sensitivity designs (sobol, morris) and their analysis: the estimators on a function with known
+indices (Ishigami), real TMM sweeps whose answer is known (an axis that does nothing, an output
+that depends on one axis, a dominant input for Morris), failed runs reported and never dropped,
+the interval warning, the shared sampling module, and bad design parameters as one-line errors."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import textwrap
+
+import numpy as np
+import pandas as pd
+import pytest
+from scipy import stats
+
+import sweeps
+from miclic import ScenarioError
+from miclic.outputs import SUMMARY_KEYS
+from sweeps import storage
+from sweeps.design import points, to_values, unit_sample
+from sweeps.sensitivity import MAX_WIDTH, analyze, write_sensitivity
+
+
+def write(tmp_path, text: str, name: str = "sweep.toml"):
+    path = tmp_path / name
+    path.write_text(textwrap.dedent(text), encoding="utf-8")
+    return path
+
+
+# -- the estimators on a known function -----------------------------------------------------------
+# Ishigami, f = sin x1 + a sin^2 x2 + b x3^4 sin x1 on [-pi, pi]^3 with a = 7, b = 0.1, and a
+# fourth input that does not enter: S1 = (0.3139, 0.4424, 0, 0), ST = (0.5576, 0.4424, 0.2437, 0)
+# (Saltelli et al. 2008, Global Sensitivity Analysis: The Primer, section 2.9). The axes are
+# scenario fields mapped onto [-pi, pi], so the design, the table and the analysis are the real ones.
+ISHIGAMI_AXES = (("pullout.beta", 0.5, 1.0), ("line.cn", 0.6, 2.0), ("line.ct", 0.0, 0.15),
+                 ("rocket_aero.cd0", 0.2, 1.0))
+ISHIGAMI_S1 = (0.3139, 0.4424, 0.0, 0.0)
+ISHIGAMI_ST = (0.5576, 0.4424, 0.2437, 0.0)
+
+
+def ishigami_sweep(tmp_path, kind="sobol", samples=1024, extra="", seed=3):
+    axes = "".join(f'[[axes]]\nkey = "{k}"\nbounds = [{lo}, {hi}]\n' for k, lo, hi in ISHIGAMI_AXES)
+    text = f'name = "ishigami"\nbase = "baseline"\n[design]\nkind = "{kind}"\nsamples = {samples}\nseed = {seed}\n' \
+           f'outputs = ["range_m", "peak_tension_N"]\n{extra}\n{axes}'
+    return sweeps.load_sweep(write(tmp_path, text, f"ishigami_{kind}_{samples}.toml"))
+
+
+def synthetic_table(defn) -> pd.DataFrame:
+    """The sweep's results table with the Ishigami function as range_m and 2 x1 + x2 as peak_tension_N."""
+    table = points(defn).reset_index()
+    x = [(-math.pi + 2 * math.pi * (table[k] - lo) / (hi - lo)).to_numpy() for k, lo, hi in ISHIGAMI_AXES]
+    for key in SUMMARY_KEYS:
+        table[key] = np.nan
+    table["status"] = "ok"
+    table["range_m"] = np.sin(x[0]) + 7 * np.sin(x[1]) ** 2 + 0.1 * x[2] ** 4 * np.sin(x[0])
+    table["peak_tension_N"] = 2 * x[0] + x[1]
+    table["error"] = ""
+    return table[storage.result_columns(defn)]
+
+
+def test_sobol_indices_of_the_ishigami_function_and_a_dummy_input(tmp_path):
+    defn = ishigami_sweep(tmp_path, extra="second_order = true")
+    assert defn.n_runs == 1024 * (2 * 4 + 2)
+    res = analyze(synthetic_table(defn), defn)
+    got = res.table("range_m").set_index("input").loc[[k for k, _, _ in ISHIGAMI_AXES]]
+    for name, s1, st, (_, row) in zip(got.index, ISHIGAMI_S1, ISHIGAMI_ST, got.iterrows()):
+        # the 95 % interval covers the known value; 0.02 on top is the bootstrap's own spread
+        # (the half-widths vary by about 10 % between bootstrap seeds)
+        assert abs(row.S1 - s1) <= row.S1_conf + 0.02, (name, row.S1, s1)
+        assert abs(row.ST - st) <= row.ST_conf + 0.02, (name, row.ST, st)
+    dummy = got.loc["rocket_aero.cd0"]
+    assert abs(dummy.ST) <= dummy.ST_conf  # an input that does not enter: ST = 0 within its interval
+    s2 = res.second_order[res.second_order.output == "range_m"].set_index(["input", "input_2"])["S2"]
+    assert s2[("pullout.beta", "line.ct")] == pytest.approx(0.2437, abs=0.1)  # the x1 x3 interaction
+    assert abs(s2[("pullout.beta", "line.cn")]) < 0.1
+    # an additive output: 2 x1 + x2 apportions 4/5 and 1/5 of its variance
+    lin = res.table("peak_tension_N").set_index("input")
+    assert lin.loc["pullout.beta", "S1"] == pytest.approx(0.8, abs=lin.loc["pullout.beta", "S1_conf"] + 0.02)
+    assert lin.loc["line.cn", "ST"] == pytest.approx(0.2, abs=lin.loc["line.cn", "ST_conf"] + 0.02)
+    # the S1 interval of x1 is wider than 0.1 at N = 1024: a warning with the samples it needs
+    (warn,) = [w for w in res.warnings if w.startswith("range_m:")]
+    width, n = _widest(res, "range_m")
+    need = 2 ** math.ceil(math.log2(1024 * (width / MAX_WIDTH) ** 2))
+    assert f"samples = {need} (N; {need * 10} runs) instead of 1024" in warn and f"width {width:.3f}" in warn
+
+
+def _widest(res, out):
+    t = res.table(out)
+    w = [2 * c for c in (*t.S1_conf, *t.ST_conf)]
+    s2 = res.second_order
+    if s2 is not None:
+        w += list(2 * s2[s2.output == out].S2_conf)
+    return max(w), len(w)
+
+
+def test_morris_ranks_the_ishigami_inputs(tmp_path):
+    defn = ishigami_sweep(tmp_path, kind="morris", samples=64, extra="levels = 4")
+    assert defn.n_runs == 64 * 5
+    res = analyze(synthetic_table(defn), defn)
+    t = res.table("range_m")
+    # mu* ranks x1 and x2 (strong) above x3 (interaction only) above the dummy, which is exactly 0
+    assert set(t.input[:2]) == {"pullout.beta", "line.cn"} and list(t.input[2:]) == ["line.ct", "rocket_aero.cd0"]
+    assert t.iloc[-1].mu_star == 0.0 and t.iloc[-1].sigma == 0.0
+    assert t.iloc[2].sigma > t.iloc[2].mu_star  # x3 acts through x1 (its effect changes sign): sigma > mu*
+
+
+def test_failed_runs_are_reported_never_dropped(tmp_path):
+    defn = ishigami_sweep(tmp_path, samples=64)
+    table = synthetic_table(defn)
+    table.loc[[5, 17], "status"] = "diverged"  # finite numbers of a diverged run are not a flight's result
+    table.loc[40, "range_m"] = np.nan  # an output that stayed NaN in an ok run
+    res = analyze(table, defn)
+    assert res.statuses == {"ok": 64 * 6 - 2, "diverged": 2}
+    assert res.refused["range_m"].startswith("3 of 384 runs have no finite range_m (2 diverged, 1 ok; sim_id 5, 17, 40)")
+    assert res.refused["peak_tension_N"].startswith("2 of 384 runs have no finite peak_tension_N (2 diverged; sim_id 5, 17)")
+    assert res.analysed == () and res.indices.empty
+    table.loc[[5, 17], "status"] = "ok"
+    res = analyze(table, defn)
+    assert res.analysed == ("peak_tension_N",) and list(res.refused) == ["range_m"]
+    # a constant output has nothing to apportion
+    table["peak_tension_N"] = 7.0
+    assert "is 7 in every run: no variance" in analyze(table, defn).refused["peak_tension_N"]
+    # a table that is not the design's (a row missing, or another design's points) is refused
+    with pytest.raises(ScenarioError, match="needs every run of the design, sim_id 0 to 383"):
+        analyze(table.drop(index=3), defn)
+    other = synthetic_table(ishigami_sweep(tmp_path, samples=64, seed=4))
+    with pytest.raises(ScenarioError, match="its values are not this design's points"):
+        analyze(other, defn)
+
+
+# -- the one sampling module ----------------------------------------------------------------------
+DIST_AXES = """
+[[axes]]
+key = "environment.wind"
+distribution = "normal"
+mean = 0.0
+std = 2.0
+[[axes]]
+key = "arrest.stiffness"
+bounds = [2500.0, 10000.0]
+distribution = "log-uniform"
+[[axes]]
+key = "launch.elevation_deg"
+distribution = "normal"
+mean = 35.0
+std = 1.0
+bounds = [34.0, 37.0]
+[[axes]]
+key = "thrust"
+values = ["neutral", "regressive", "progressive"]
+[[axes]]
+key = "thrust.scale"
+linspace = [0.95, 1.05, 3]
+"""
+
+
+def test_hypercube_draws_each_distribution_one_point_per_stratum(tmp_path):
+    n = 60
+    defn = sweeps.load_sweep(write(tmp_path, f'base = "baseline"\n[design]\nkind = "lhs"\nsamples = {n}\nseed = 5\n'
+                                   + DIST_AXES))
+    table = points(defn)
+    wind, k, elev = defn.axes[:3]
+    cdfs = {"environment.wind": stats.norm(0.0, 2.0).cdf,
+            "arrest.stiffness": stats.loguniform(2500.0, 10000.0).cdf,
+            "launch.elevation_deg": stats.truncnorm(-1.0, 2.0, loc=35.0, scale=1.0).cdf,
+            "thrust.scale": lambda x: (x - 0.95) / 0.1}
+    for key, cdf in cdfs.items():
+        strata = np.floor(cdf(table[key].to_numpy()) * n + 1e-9).astype(int)
+        assert sorted(strata) == list(range(n)), key  # exactly one point in each equal-probability stratum
+    assert table["launch.elevation_deg"].between(34.0, 37.0).all()
+    assert table["thrust"].value_counts().to_dict() == {"case 1 (neutral)": 20, "case 4 (regressive)": 20,
+                                                        "case 3 (progressive)": 20}
+    # the thrust scale survives a thrust-profile axis (the profile's curve is scaled again)
+    scen = sweeps.build_scenarios(defn, table)
+    for (_, row), sc in zip(table.iterrows(), scen):
+        assert sc.thrust.scale == row["thrust.scale"] and sc.thrust.name == row["thrust"]
+    assert sweeps.validate_points(defn, table) == n
+
+
+def test_sobol_design_is_salibs_own_and_reproducible(tmp_path):
+    from SALib.sample import sobol
+    defn = ishigami_sweep(tmp_path, samples=32)
+    table = points(defn)
+    problem = {"num_vars": 4, "names": [k for k, _, _ in ISHIGAMI_AXES], "bounds": [[lo, hi] for _, lo, hi in ISHIGAMI_AXES]}
+    direct = sobol.sample(problem, 32, calc_second_order=False, scramble=True, seed=3)
+    np.testing.assert_allclose(table.to_numpy(dtype=float), direct, rtol=1e-11)
+    assert points(defn).equals(table) and len(table) == defn.n_runs == 32 * 6
+    # the normal quantile of a levels-free axis, and the levels of a levels axis, from one unit column
+    u = np.array([0.1, 0.5, 0.99])
+    wind = sweeps.load_sweep(write(tmp_path, 'base = "baseline"\n[design]\nkind = "lhs"\nsamples = 3\n' + DIST_AXES,
+                                   "d.toml")).axes
+    assert to_values(wind[0], u) == pytest.approx(list(stats.norm(0, 2).ppf(u)))
+    assert to_values(wind[3], u) == ["case 1 (neutral)", "case 4 (regressive)", "case 3 (progressive)"]
+
+
+def test_fingerprint_keeps_analysis_settings_out(tmp_path):
+    a = ishigami_sweep(tmp_path, samples=32)
+    b = sweeps.sweep_from_dict({**_toml(a), "design": {**_toml(a)["design"], "resamples": 200}})
+    c = sweeps.sweep_from_dict({**_toml(a), "design": {**_toml(a)["design"], "seed": 4}})
+    assert a.fingerprint == b.fingerprint != c.fingerprint  # resume may re-analyse, not re-sample
+
+
+def _toml(defn):
+    import tomllib
+    return tomllib.loads(defn.source_text)
+
+
+# -- bad design parameters --------------------------------------------------------------------------
+AXIS = '[[axes]]\nkey = "pullout.beta"\nbounds = [0.5, 1.0]\n'
+BAD = [
+    ("N not a power of 2", '[design]\nkind = "sobol"\nsamples = 1000\n' + AXIS,
+     "design.samples = 1000 is invalid: must be a power of 2 >= 2"),
+    ("sobol without N", '[design]\nkind = "sobol"\n' + AXIS, "design.samples = (missing) is invalid: must be a power of 2"),
+    ("morris with one trajectory", '[design]\nkind = "morris"\nsamples = 1\n' + AXIS,
+     "design.samples = 1 is invalid: must be an integer >= 2 (number of Morris trajectories"),
+    ("odd Morris levels", '[design]\nkind = "morris"\nsamples = 8\nlevels = 5\n' + AXIS,
+     "design.levels = 5 is invalid: must be an even integer between 2 and 100"),
+    ("second order on morris", '[design]\nkind = "morris"\nsamples = 8\nsecond_order = true\n' + AXIS,
+     "design.second_order = True is invalid: must be absent for kind = 'morris' (it is a setting of sobol)"),
+    ("outputs on a grid", '[design]\nkind = "grid"\noutputs = ["range_m"]\n[[axes]]\nkey = "pullout.beta"\nvalues = [0.5]\n',
+     "design.outputs = ['range_m'] is invalid: must be absent for kind = 'grid'"),
+    ("unknown output", '[design]\nkind = "sobol"\nsamples = 8\noutputs = ["range"]\n' + AXIS,
+     "design.outputs = 'range' is invalid: must be a numeric summary key"),
+    ("bad confidence", '[design]\nkind = "sobol"\nsamples = 8\nconfidence = 95\n' + AXIS,
+     "design.confidence = 95 is invalid: must be a number >= 0.5 and < 1"),
+    ("too few resamples", '[design]\nkind = "sobol"\nsamples = 8\nresamples = 5\n' + AXIS,
+     "design.resamples = 5 is invalid: must be an integer between 10 and 100000"),
+    ("normal without std", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "environment.wind"\n'
+                           'distribution = "normal"\nmean = 0.0\n',
+     "axes[0].std = (missing) is invalid: must be a number: distribution = 'normal' needs mean and std"),
+    ("normal with a zero std", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "environment.wind"\n'
+                               'distribution = "normal"\nmean = 0.0\nstd = 0\n',
+     "axes[0].std = 0 is invalid: must be a finite number > 0"),
+    ("mean without normal", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "environment.wind"\n'
+                            'bounds = [-1, 1]\nmean = 0.0\n', "axes[0].mean = 0.0 is invalid: must be absent unless"),
+    ("unknown distribution", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "environment.wind"\n'
+                             'bounds = [-1, 1]\ndistribution = "beta"\n',
+     "axes[0].distribution = 'beta' is invalid: must be 'uniform', 'log-uniform' or 'normal'"),
+    ("log-uniform through zero", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "environment.wind"\n'
+                                 'bounds = [-1, 1]\ndistribution = "log-uniform"\n',
+     "axes[0].distribution = 'log-uniform' is invalid: must be used with an interval of positive numbers"),
+    ("bounds reversed", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "environment.wind"\nbounds = [1, -1]\n',
+     "axes[0].bounds = [1, -1] is invalid: must be [low, high] with numbers low < high"),
+    ("bounds out of the field's range", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "launch.elevation_deg"\n'
+                                        'bounds = [30, 95]\n', "axes[0] (launch.elevation_deg): launch.elevation_deg = 95.0 is invalid"),
+    ("bounds on an integer field", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "outputs.history_every"\n'
+                                   'bounds = [1, 20]\n', "axes[0].bounds = [1, 20] is invalid: must be levels"),
+    ("bounds in a grid", AXIS, "axes[0] = 'pullout.beta' is invalid: must be an axis with levels"),
+    ("unbounded normal in morris", '[design]\nkind = "morris"\nsamples = 8\n[[axes]]\nkey = "environment.wind"\n'
+                                   'distribution = "normal"\nmean = 0.0\nstd = 1.0\n',
+     "axes[0].distribution = 'normal' is invalid: must be bounded for kind = 'morris'"),
+]
+
+
+@pytest.mark.parametrize("label,text,message", BAD, ids=[b[0] for b in BAD])
+def test_bad_design_parameters_are_one_line_errors(tmp_path, label, text, message):
+    with pytest.raises(ScenarioError) as info:
+        sweeps.load_sweep(write(tmp_path, 'base = "baseline"\n' + text))
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_shipped_study_is_valid():
+    defn = sweeps.load_sweep("sweep_sensitivity_baseline")
+    assert defn.design == "sobol" and len(defn.axes) == 15
+    assert defn.n_runs == defn.samples * 17 and defn.samples & (defn.samples - 1) == 0
+    assert defn.options.outputs == ("range_m", "laydown_far_m", "laydown_straightness", "peak_tension_powered_N",
+                                    "peak_arrest_force_N")
+    assert sweeps.load_sweep("sensitivity_baseline").fingerprint == defn.fingerprint
+    unit = unit_sample(defn)
+    assert unit.shape == (defn.n_runs, 15) and ((unit > 0) & (unit < 1)).all()
+
+
+# -- real sweeps ------------------------------------------------------------------------------------
+# Short flights: the baseline with a 30 m line (20 m explosive, 10 m rope), about 2 s to the
+# impact, 0.8 s to full deployment; the arresting rope then holds the rocket at about 15 m.
+SHORT = """
+[set]
+"line.sections[0].length" = 20.0
+"line.sections[1].length" = 10.0
+"outputs.phi_segments" = [1, 30]
+"""
+ONE_AXIS = """
+name = "one-axis"
+base = "baseline"
+[design]
+kind = "sobol"
+samples = 64
+seed = 11
+outputs = ["range_m", "flight_time_s"]
+[[axes]]
+key = "thrust.scale"
+bounds = [0.95, 1.05]
+[[axes]]
+key = "outputs.history_every"   # changes what a history would sample, nothing a summary holds
+values = [5, 10, 20]
+[run]
+batch_size = 64
+""" + SHORT
+
+
+@pytest.fixture(scope="module")
+def one_axis_run(tmp_path_factory):
+    """The real sweep, interrupted after two of its four batches and resumed (as any sweep)."""
+    d = tmp_path_factory.mktemp("one_axis")
+    defn = sweeps.load_sweep(write(d, ONE_AXIS))
+
+    def stop_after_two(index, path):
+        if index == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweeps.run_sweep(defn, d / "out", on_part=stop_after_two)
+    run = sweeps.run_sweep(defn, d / "out", resume=True)
+    assert run.batches_skipped == 2 and run.batches_run == 2
+    return defn, run
+
+
+def test_real_sweep_one_axis_has_s1_near_one_and_the_dummy_st_zero(one_axis_run):
+    defn, run = one_axis_run
+    assert run.status_counts() == {"ok": 256}
+    res, paths = write_sensitivity(run.out_dir, run.out_dir)  # from results.parquet and its metadata alone
+    t = res.table("range_m").set_index("input")
+    scale, dummy = t.loc["thrust.scale"], t.loc["outputs.history_every"]
+    # range depends on the thrust scale alone: S1 = ST = 1, and the dummy's ST is 0 within its
+    # interval. Measured at N = 64: S1 1.0001 +- 0.29, ST 1.0004 +- 0.24 (the bootstrap assumes
+    # independent points; the scrambled Sobol' points do much better), so 0.01 is 25 times the error.
+    assert abs(scale.S1 - 1.0) <= min(scale.S1_conf, 0.01) and abs(scale.ST - 1.0) <= min(scale.ST_conf, 0.01)
+    assert abs(dummy.ST) <= dummy.ST_conf and abs(dummy.S1) <= max(dummy.S1_conf, 1e-12)
+    assert {"indices.csv", "sensitivity.md", "sensitivity.json", "sensitivity_range_m.png"} <= set(paths)
+    csv = pd.read_csv(paths["indices.csv"])
+    assert set(csv.output) == {"range_m", "flight_time_s"} and len(csv) == 4
+    md = paths["sensitivity.md"].read_text()
+    assert "256 runs (256 ok)" in md and "| thrust.scale |" in md
+    assert paths["sensitivity_range_m.png"].stat().st_size > 10_000
+
+
+def test_cli_rewrites_the_sensitivity_from_the_table(one_axis_run, tmp_path):
+    _, run = one_axis_run
+    r = subprocess.run([sys.executable, "-m", "miclic.cli", "sweep", "--from-table", str(run.out_dir / "results.parquet"),
+                        "-o", str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "sensitivity: range_m: most influential thrust.scale" in r.stdout
+    assert (tmp_path / "sensitivity" / "sensitivity.md").is_file()
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "sensitivity" / "indices.csv"),
+                                  pd.read_csv(run.out_dir / "sensitivity" / "indices.csv"))
+
+
+MORRIS = """
+name = "morris"
+base = "baseline"
+[design]
+kind = "morris"
+samples = 10
+seed = 2
+outputs = ["range_m"]
+[[axes]]
+key = "line.ct"
+bounds = [0.015, 0.025]
+[[axes]]
+key = "thrust.scale"
+bounds = [0.95, 1.05]
+[[axes]]
+key = "environment.air_density"
+bounds = [1.2, 1.25]
+[run]
+batch_size = 40
+""" + SHORT
+
+
+def test_real_morris_screening_ranks_the_thrust_scale_first_for_range(tmp_path):
+    defn = sweeps.load_sweep(write(tmp_path, MORRIS))
+    run = sweeps.run_sweep(defn, tmp_path / "out")
+    res, _ = write_sensitivity(run.out_dir, run.out_dir, defn)
+    t = res.table("range_m")
+    assert t.input[0] == "thrust.scale"
+    assert t.mu_star[0] - t.mu_star_conf[0] > t.mu_star[1] + t.mu_star_conf[1]  # first by more than the intervals
