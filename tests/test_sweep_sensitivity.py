@@ -130,6 +130,32 @@ def test_failed_runs_are_reported_never_dropped(tmp_path):
         analyze(other, defn)
 
 
+def test_a_poorly_paired_sobol_design_is_flagged():
+    """Few Sobol' points over many inputs pair an input's A and B columns badly (the shipped
+    study at N = 64: r = -0.74 for its 15th input, thrust.scale): an output of that input alone
+    then gets S1 near 1.7, and only the design check says so."""
+    import tomllib
+    data = tomllib.loads(sweeps.load_sweep("sweep_sensitivity_baseline").source_text)
+    data["design"] = {**data["design"], "samples": 64, "outputs": ["range_m"], "resamples": 100}
+    defn = sweeps.sweep_from_dict(data)
+    res = analyze(_linear(defn), defn)
+    assert res.table("range_m").set_index("input").loc["thrust.scale", "S1"] > 1.5
+    (warn,) = [w for w in res.warnings if w.startswith("design:")]
+    assert "thrust.scale (r = -0.74)" in warn and "at N = 64" in warn
+    data["design"]["samples"] = 256  # enough points: no warning, and S1 = 1
+    defn = sweeps.sweep_from_dict(data)
+    assert not [w for w in analyze(_linear(defn), defn).warnings if w.startswith("design:")]
+
+
+def _linear(defn):
+    table = points(defn).reset_index()
+    for key in SUMMARY_KEYS:
+        table[key] = np.nan
+    table["status"], table["error"] = "ok", ""
+    table["range_m"] = 100 * table["thrust.scale"]
+    return table[storage.result_columns(defn)]
+
+
 # -- the one sampling module ----------------------------------------------------------------------
 DIST_AXES = """
 [[axes]]
@@ -266,7 +292,7 @@ def test_shipped_study_is_valid():
     assert defn.design == "sobol" and len(defn.axes) == 15
     assert defn.n_runs == defn.samples * 17 and defn.samples & (defn.samples - 1) == 0
     assert defn.options.outputs == ("range_m", "laydown_far_m", "laydown_straightness", "peak_tension_powered_N",
-                                    "peak_arrest_force_N")
+                                    "peak_arrest_force_N", "segments_deployed")
     assert sweeps.load_sweep("sensitivity_baseline").fingerprint == defn.fingerprint
     unit = unit_sample(defn)
     assert unit.shape == (defn.n_runs, 15) and ((unit > 0) & (unit < 1)).all()

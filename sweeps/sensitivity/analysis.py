@@ -20,6 +20,12 @@ that is the same in every run has no variance to apportion and is reported the s
 An interval wider than MAX_WIDTH (0.1, the full width 2 conf; Morris: of mu* / the largest mu*)
 gives a warning with the samples that would bring it under MAX_WIDTH: the intervals shrink
 about as 1 / sqrt(N), so N (width / MAX_WIDTH)^2, a power of 2 for Sobol.
+
+The Sobol design is checked too: Saltelli's estimators assume that an input's column in the
+base matrix A is independent of its column in B, but few Sobol' points pair dimensions j and
+j + D poorly (at N = 64 over 15 inputs, the last input's two columns correlate at r = -0.74).
+An index is then off by about |r| times its value, which no bootstrap interval shows, so a
+correlation above MAX_WIDTH / 2 gives a warning.
 """
 
 from __future__ import annotations
@@ -129,6 +135,8 @@ def analyze(table: pd.DataFrame, defn: SweepDefinition, outputs: tuple[str, ...]
         if out not in refused:
             warnings += _width_warnings(defn, out, indices[indices["output"] == out],
                                         None if s2 is None else s2[s2["output"] == out])
+    if defn.design == "sobol":
+        warnings = _design_warnings(defn) + warnings
     counts = {str(k): int(v) for k, v in pd.Series(status).value_counts().items()}
     return SensitivityResult(kind=defn.design, outputs=outputs, inputs=tuple(problem["names"]), samples=int(defn.samples),
                              n_runs=defn.n_runs, confidence=opts.confidence, resamples=opts.resamples, indices=indices,
@@ -153,6 +161,24 @@ def _check_rows(table: pd.DataFrame, defn: SweepDefinition) -> pd.DataFrame:
             raise ScenarioError(f"results column {col!r} is invalid: its values are not this design's points "
                                 "(another sweep definition, or another SALib/scipy version drew them)")
     return table
+
+
+def design_correlations(defn: SweepDefinition) -> np.ndarray:
+    """Per input, the correlation of its column in the Sobol design's A and B matrices."""
+    u, d = unit_sample(defn), len(defn.axes)
+    step = 2 * d + 2 if defn.options.second_order else d + 2
+    a, b = u[0::step], u[step - 1::step]
+    return np.array([np.corrcoef(a[:, j], b[:, j])[0, 1] for j in range(d)])
+
+
+def _design_warnings(defn: SweepDefinition) -> list[str]:
+    r = design_correlations(defn)
+    bad = [(abs(x), x, name) for x, name in zip(r, defn.columns) if abs(x) > MAX_WIDTH / 2]
+    if not bad:
+        return []
+    shown = ", ".join(f"{name} (r = {x:+.2f})" for _, x, name in sorted(bad, reverse=True))
+    return [f"design: the A and B columns of {shown} are correlated at N = {defn.samples}: their indices can be off "
+            f"by about |r| times their value, which the intervals do not show; use a larger N (samples)"]
 
 
 def _failure_text(out: str, bad: np.ndarray, status: np.ndarray, sim_ids: np.ndarray) -> str:
