@@ -237,6 +237,10 @@ class SweepDefinition:
         """Hash of everything that decides the rows of each batch (resume refuses a different one)."""
         d = self.to_dict()
         d = {k: d[k] for k in ("base_sha256", "set", "design", "axes", "run")}
+        if self.design == "sobol":
+            # Saltelli's rows for N are the first rows for 2N (the scrambled Sobol' points extend
+            # the sequence): raising samples and --resume runs only the new batches
+            d["design"] = {k: v for k, v in d["design"].items() if k != "samples"}
         d["version"] = miclic.__version__
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:16]
 

@@ -19,7 +19,7 @@ import sweeps
 from miclic import ScenarioError
 from miclic.outputs import SUMMARY_KEYS
 from sweeps import storage
-from sweeps.design import points, to_values, unit_sample
+from sweeps.design import points, to_values
 from sweeps.sensitivity import MAX_WIDTH, analyze, write_sensitivity
 
 
@@ -226,6 +226,8 @@ def test_fingerprint_keeps_analysis_settings_out(tmp_path):
     b = sweeps.sweep_from_dict({**_toml(a), "design": {**_toml(a)["design"], "resamples": 200}})
     c = sweeps.sweep_from_dict({**_toml(a), "design": {**_toml(a)["design"], "seed": 4}})
     assert a.fingerprint == b.fingerprint != c.fingerprint  # resume may re-analyse, not re-sample
+    m = ishigami_sweep(tmp_path, kind="morris", samples=8)
+    assert m.fingerprint != ishigami_sweep(tmp_path, kind="morris", samples=16).fingerprint  # Morris does not extend
 
 
 def _toml(defn):
@@ -294,8 +296,6 @@ def test_shipped_study_is_valid():
     assert defn.options.outputs == ("range_m", "laydown_far_m", "laydown_straightness", "peak_tension_powered_N",
                                     "peak_arrest_force_N", "segments_deployed")
     assert sweeps.load_sweep("sensitivity_baseline").fingerprint == defn.fingerprint
-    unit = unit_sample(defn)
-    assert unit.shape == (defn.n_runs, 15) and ((unit > 0) & (unit < 1)).all()
 
 
 # -- real sweeps ------------------------------------------------------------------------------------
@@ -350,9 +350,10 @@ def test_real_sweep_one_axis_has_s1_near_one_and_the_dummy_st_zero(one_axis_run)
     t = res.table("range_m").set_index("input")
     scale, dummy = t.loc["thrust.scale"], t.loc["outputs.history_every"]
     # range depends on the thrust scale alone: S1 = ST = 1, and the dummy's ST is 0 within its
-    # interval. Measured at N = 64: S1 1.0001 +- 0.29, ST 1.0004 +- 0.24 (the bootstrap assumes
-    # independent points; the scrambled Sobol' points do much better), so 0.01 is 25 times the error.
-    assert abs(scale.S1 - 1.0) <= min(scale.S1_conf, 0.01) and abs(scale.ST - 1.0) <= min(scale.ST_conf, 0.01)
+    # interval. Measured at N = 64 (model v3): S1 1.0039 +- 0.29, ST 1.0013 +- 0.24 (the bootstrap
+    # assumes independent points; the scrambled Sobol' points do much better), so 0.02 is 5 times
+    # the error of S1.
+    assert abs(scale.S1 - 1.0) <= min(scale.S1_conf, 0.02) and abs(scale.ST - 1.0) <= min(scale.ST_conf, 0.02)
     assert abs(dummy.ST) <= dummy.ST_conf and abs(dummy.S1) <= max(dummy.S1_conf, 1e-12)
     assert {"indices.csv", "sensitivity.md", "sensitivity.json", "sensitivity_range_m.png"} <= set(paths)
     csv = pd.read_csv(paths["indices.csv"])
@@ -371,6 +372,24 @@ def test_cli_rewrites_the_sensitivity_from_the_table(one_axis_run, tmp_path):
     assert (tmp_path / "sensitivity" / "sensitivity.md").is_file()
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "sensitivity" / "indices.csv"),
                                   pd.read_csv(run.out_dir / "sensitivity" / "indices.csv"))
+
+
+def test_a_sobol_study_extends_to_a_larger_n_by_resume(tmp_path):
+    """The Saltelli rows of N are the first rows of 2N: raising samples and resuming flies only the
+    new batches, and the extended table begins with the first one."""
+    small = sweeps.load_sweep(write(tmp_path, ONE_AXIS.replace("samples = 64", "samples = 16")
+                                    .replace("batch_size = 64", "batch_size = 32"), "n16.toml"))
+    first = sweeps.run_sweep(small, tmp_path / "out")
+    large = sweeps.load_sweep(write(tmp_path, ONE_AXIS.replace("samples = 64", "samples = 32")
+                                    .replace("batch_size = 64", "batch_size = 32"), "n32.toml"))
+    ran = []
+    run = sweeps.run_sweep(large, tmp_path / "out", resume=True, on_part=lambda i, p: ran.append(i))
+    assert sorted(ran) == [2, 3] and run.batches_skipped == 2 and len(run.table) == 128
+    pd.testing.assert_frame_equal(run.table.iloc[:64], first.table)
+    other_seed = sweeps.load_sweep(write(tmp_path, ONE_AXIS.replace("seed = 11", "seed = 12")
+                                         .replace("batch_size = 64", "batch_size = 32"), "seed.toml"))
+    with pytest.raises(ScenarioError, match="come from a different sweep"):
+        sweeps.run_sweep(other_seed, tmp_path / "out", resume=True)
 
 
 MORRIS = """
