@@ -71,7 +71,8 @@ def main(args: argparse.Namespace) -> int:
         table = args.from_table
         out = args.out or (table if table.is_dir() else table.parent)
         if _stored_design(table) in ("sobol", "morris"):
-            return _write_sensitivity(table, out)
+            _write_sensitivity(table, out)
+            return 0
         paths = write_envelope(table, out, max_peak_tension_N=args.max_tension, max_abs_aoa_deg=args.max_aoa)
         _print_paths(paths)
         return 0
@@ -141,9 +142,7 @@ def main(args: argparse.Namespace) -> int:
         _print_overhead(run, wall, backend)
     print(f"results: {args.out / 'results.parquet'} and {args.out / 'results.csv'} (units: {args.out / 'units.csv'})")
     if defn.design in ("sobol", "morris"):
-        code = _write_sensitivity(args.out, args.out, defn)
-        if code:
-            return code
+        _write_sensitivity(args.out, args.out, defn)
     elif not args.no_envelope and defn.design != "grid":
         print("envelope skipped: its tables and maps need a grid over elevation and linear mass "
               "(this sweep is a Latin hypercube; analyse results.parquet directly)")
@@ -183,7 +182,7 @@ def _stored_design(table: Path) -> str | None:
     return ((meta.get("sweep") or {}).get("design") or {}).get("kind")
 
 
-def _write_sensitivity(results: Path, out: Path, defn=None) -> int:
+def _write_sensitivity(results: Path, out: Path, defn=None) -> None:
     """The sensitivity tables and figures from the stored results.parquet (docs/SENSITIVITY.md)."""
     from sweeps.sensitivity import write_sensitivity
     result, paths = write_sensitivity(results, out, defn)
@@ -197,7 +196,6 @@ def _write_sensitivity(results: Path, out: Path, defn=None) -> int:
         print(f"sensitivity: {o}: most influential {top['input']} ({what})")
     print(f"sensitivity tables: {paths['sensitivity.md']} and {paths['indices.csv']}; figures: "
           f"{', '.join(str(p) for k, p in paths.items() if k.endswith('.png'))}")
-    return 0
 
 
 def _print_paths(paths: dict) -> None:
