@@ -64,14 +64,16 @@ def resolve_toml(name_or_path: str | Path, what: str = "scenario", prefix: str =
     prefix, e.g. 'default' for 'sweep_default'). `what` names the input in the error."""
     text = str(name_or_path)
     path = Path(text)
-    if path.suffix == ".toml" or path.exists():
-        if not path.is_file():
-            raise ScenarioError(f"{what} = '{text}' is invalid: no such file")
+    if path.is_file():
         return path
+    if path.suffix == ".toml":
+        raise ScenarioError(f"{what} = '{text}' is invalid: no such file")
     root = resources.files("miclic") / "scenarios"
     for cand in dict.fromkeys((f"{text}.toml", f"{prefix}{text}.toml")):
-        if (root / cand).is_file():
+        if (root / cand).is_file():  # a shipped name wins over a folder of the same name here
             return Path(str(root / cand))
+    if path.exists():
+        raise ScenarioError(f"{what} = '{text}' is invalid: it is a folder, not a {what} TOML file")
     raise ScenarioError(f"{what} = '{text}' is invalid: must be a {what} TOML file or one of {', '.join(shipped(prefix))}")
 
 

@@ -164,3 +164,16 @@ def test_override_order_within_a_table_does_not_matter():
         miclic.load_scenario("paper_2019", {"rocket.mass": 14.0, "rocket.propellant_mass": 20.0})
     with pytest.raises(ScenarioError, match="index 5 must be between 0 and 1"):
         miclic.load_scenario("paper_2019", {"line.sections[5].length": 10.0})
+
+
+def test_a_folder_named_like_a_shipped_scenario_does_not_shadow_it(tmp_path, monkeypatch):
+    """`miclic sweep` run in a folder holding an output folder called sweep_default still finds
+    the shipped sweep; a folder given as a scenario is one line."""
+    from miclic.loader import resolve_toml
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "paper_2019").mkdir()
+    assert resolve_toml("paper_2019").name == "paper_2019.toml"
+    (tmp_path / "outputs").mkdir()
+    with pytest.raises(ScenarioError, match="'outputs' is invalid: it is a folder"):
+        miclic.load_scenario("outputs")
