@@ -68,13 +68,31 @@ def test_impact_runs_converge_in_dt(ledger_runs):
     assert ((coarse["laydown_straightness"] - fine["laydown_straightness"]).abs() < 5e-3).all()
 
 
-def test_lay_down_is_the_explosive_sections_extent(ledger_runs):
-    """At the impact the explosive section (segments 1-100) runs from near the box to the rocket."""
+def test_lay_down_lies_between_the_box_and_the_rocket(ledger_runs):
+    """At the impact the explosive section (segments 1-100, from the rocket base) runs from near
+    the box to the rocket (its far end within a rocket length of the centre of mass)."""
     coarse, _ = ledger_runs
     for name, row in coarse.iterrows():
         assert 0.0 < row["laydown_near_m"] < row["laydown_far_m"] <= row["range_m"] + 2.0, name
-        extent = row["laydown_far_m"] - row["laydown_near_m"]
-        assert row["laydown_straightness"] * 100.0 <= 100.0 and extent <= 100.0 + 1e-9, name
+
+
+def test_lay_down_of_a_straight_line_is_known(tmm):
+    """The heavy rocket of the pick-up test tows its line straight back along the launch ray: at
+    t_max the 20 m explosive section runs from the base (V t along the ray from P) 20 m back
+    towards P, straight. Checks which points are the section's, the extent and the straightness."""
+    v, t_end, elev = 20.0, 1.525, np.radians(35.0)
+    sc = paper(1, **VACUUM, **{
+        "thrust.table": NO_THRUST, "rocket.mass": 1e9, "rocket.propellant_mass": 1.0, "rocket.inertia": 1e9,
+        "rocket.inertia_burnout": 1e9, "launch.speed": v, "line.sections[0].length": 20.0,
+        "line.sections[1].length": 40.0, "outputs.phi_segments": [1], "arrest.model": "none",
+        "integration.t_max": t_end})
+    s = tmm.simulate(sc, history=False).summary
+    assert s["status"] == "t_max" and s["segments_deployed"] == 30  # the explosive 20 are out
+    base = v * t_end  # m from P along the ray (the rocket slows by 1e-8 of V)
+    assert s["laydown_far_m"] == pytest.approx(base * np.cos(elev), rel=1e-7)
+    assert s["laydown_near_m"] == pytest.approx((base - 20.0) * np.cos(elev), rel=1e-7)
+    assert s["laydown_max_height_m"] == pytest.approx(base * np.sin(elev), rel=1e-7)
+    assert s["laydown_straightness"] == pytest.approx(1.0, abs=1e-9)
 
 
 def test_pickup_term_at_constant_tail_speed(tmm):
