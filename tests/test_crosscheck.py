@@ -150,7 +150,7 @@ def quick_runs():
 def test_quick_cases_meet_the_strict_tolerances(quick_runs):
     t = cc.compare(quick_runs)
     assert set(t.case) == {"chain_10", "baseline_case1"}
-    failed = t.loc[~t.passed, ["case", "quantity", "reference", "abs_diff", "measure", "tolerance"]]
+    failed = t.loc[~t.passed, ["case", "quantity", "reference", "abs_diff", "kind", "measure", "tolerance"]]
     assert failed.empty, failed.to_string()
     flight = quick_runs[1].runs
     assert flight["tmm"].summary["segments_deployed"] == flight["exudyn"].summary["segments_deployed"] == 150
@@ -170,11 +170,11 @@ def test_a_perturbed_tmm_fails_against_the_unperturbed_reference(quick_runs, per
     wrong = miclic.apply_overrides(flight.case.scenario, perturbation)
     runs = [cc.CaseRuns(flight.case, {"tmm": cc.run_tmm(wrong), "exudyn": flight.runs["exudyn"]})]
     t = cc.compare(runs)
-    assert (~t.passed).sum() >= 1, t[["quantity", "measure", "tolerance"]].to_string()
+    assert (~t.passed).sum() >= 1, t[["quantity", "kind", "measure", "tolerance"]].to_string()
 
 
 @pytest.mark.slow
 def test_all_cases_meet_the_strict_tolerances():
     t = cc.compare(cc.run_cases(cc.default_cases()))
-    failed = t.loc[~t.passed, ["case", "quantity", "reference", "abs_diff", "measure", "tolerance"]]
+    failed = t.loc[~t.passed, ["case", "quantity", "reference", "abs_diff", "kind", "measure", "tolerance"]]
     assert failed.empty, failed.to_string()

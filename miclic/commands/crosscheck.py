@@ -136,7 +136,7 @@ def _step_study(runs, cc):
         for row in cc.compare_flight_summaries(cr.case.name, full.summary, half.summary, f"exudyn dt/2 = {half.dt:g} s",
                                                a_name=f"exudyn dt = {full.dt:g} s"):
             rows.append({"case": row["case"], "quantity": row["quantity"], f"exudyn dt = {full.dt:g} s": row["tmm"],
-                         "exudyn dt/2": row["reference_value"], "measure": row["measure"],
+                         "exudyn dt/2": row["reference_value"], "kind": row["kind"], "measure": row["measure"],
                          "cross-check tolerance": row["tolerance"]})
     import pandas as pd
 

@@ -18,7 +18,9 @@ from .runs import CaseRuns
 from .tolerances import (CHAIN_ENERGY, CHAIN_TOLERANCES_RAD, FLIGHT_TOLERANCES, HISTORY_TOLERANCES, RESIDUAL_BOUNDS,
                          Tolerance)
 
-TABLE_COLUMNS = ["case", "quantity", "unit", "tmm", "reference", "reference_value", "abs_diff", "measure",
+# measure: the difference in the tolerance's own measure (kind: rel, abs, of_thrust, of_peak,
+# exact; bound and equal for rows that test one solver or the status; NaN where none applies)
+TABLE_COLUMNS = ["case", "quantity", "unit", "tmm", "reference", "reference_value", "abs_diff", "kind", "measure",
                  "tolerance", "passed", "tmm_time_s", "reference_time_s"]
 
 
@@ -29,12 +31,12 @@ def _num(x) -> float:
         return math.nan
 
 
-def _row(case, quantity, unit, a, ref, b, measure, tol_text, passed, ta, tb, abs_diff=None):
+def _row(case, quantity, unit, a, ref, b, kind, measure, tol_text, passed, ta, tb, abs_diff=None):
     a, b = _num(a), _num(b)
     if abs_diff is None:
         abs_diff = abs(a - b)
     return dict(case=case, quantity=quantity, unit=unit, tmm=a, reference=ref, reference_value=b, abs_diff=abs_diff,
-                measure=measure, tolerance=tol_text, passed=bool(passed), tmm_time_s=ta, reference_time_s=tb)
+                kind=kind, measure=_num(measure), tolerance=tol_text, passed=bool(passed), tmm_time_s=ta, reference_time_s=tb)
 
 
 def _reference_runs(cr: CaseRuns):
@@ -96,11 +98,11 @@ def compare_chain(cr: CaseRuns) -> list[dict]:
             d, n, _ = max_history_difference(tmm.history, r.history, col)
             ok = same_status and n > 1 and d <= tol  # NaN or inf (one side stopped) fails
             rows.append(_row(case.name, f"{col} (max over t)", "rad", tmm.history[col].iloc[-1], ref,
-                             r.history[col].iloc[-1], "abs", f"abs {tol:g} ({n} samples)", ok, tmm.wall_time_s,
+                             r.history[col].iloc[-1], "abs", d, f"abs {tol:g} ({n} samples)", ok, tmm.wall_time_s,
                              r.wall_time_s, abs_diff=d))
         ea, eb = _num(tmm.summary["energy_drift_rel"]), _num(r.summary["energy_drift_rel"])
         ok = ea <= CHAIN_ENERGY["tmm"] and eb <= CHAIN_ENERGY[ref]
-        rows.append(_row(case.name, "energy_drift_rel", "1", ea, ref, eb, "bound",
+        rows.append(_row(case.name, "energy_drift_rel", "1", ea, ref, eb, "bound", math.nan,
                          f"tmm <= {CHAIN_ENERGY['tmm']:g}, {ref} <= {CHAIN_ENERGY[ref]:g}", ok, tmm.wall_time_s,
                          r.wall_time_s))
     return rows
@@ -115,16 +117,15 @@ def compare_flight_summaries(name: str, a: dict, b: dict, ref: str = "exudyn", t
     for q, tol in FLIGHT_TOLERANCES.items():
         va, vb = _num(a.get(q)), _num(b.get(q))
         d = tol.difference(va, vb, scale) if not (math.isnan(va) or math.isnan(vb)) else math.nan
-        rows.append(_row(name, q, tol.unit, va, ref, vb, f"{tol.kind} {d:.3g}" if not math.isnan(d) else tol.kind,
-                         tol.text(), tol.passes(va, vb, scale), ta, tb))
+        rows.append(_row(name, q, tol.unit, va, ref, vb, tol.kind, d, tol.text(), tol.passes(va, vb, scale), ta, tb))
     st_a, st_b = a.get("status"), b.get("status")
-    rows.append(_row(name, f"status ({st_a} / {st_b})", "", math.nan, ref, math.nan, "equal", "equal",
+    rows.append(_row(name, f"status ({st_a} / {st_b})", "", math.nan, ref, math.nan, "equal", math.nan, "equal",
                      st_a == st_b == "ok", ta, tb, abs_diff=math.nan))
     for solver, s in ((a_name, a), (ref, b)):
         res = _num(s.get("energy_residual_rel"))
         bound = RESIDUAL_BOUNDS.get(solver.split()[0], RESIDUAL_BOUNDS["exudyn"])
         rows.append(_row(name, f"energy_residual_rel ({solver})", "1", _num(a.get("energy_residual_rel")), ref,
-                         _num(b.get("energy_residual_rel")), "bound", f"{solver} <= {bound:g}", res <= bound, ta, tb,
+                         _num(b.get("energy_residual_rel")), "bound", res, f"{solver} <= {bound:g}", res <= bound, ta, tb,
                          abs_diff=math.nan))
     return rows
 
@@ -142,7 +143,7 @@ def compare_flight_histories(name: str, a, b, ref: str, breakpoints, window: flo
         measure = d / peak if tol.kind == "of_peak" else d
         ok = (n > 1 and measure <= tol.limit) or (len(ha) == len(hb) == 0)  # a phase neither run reached
         rows.append(_row(name, f"history {key} (max over {n} samples, {dropped} at events dropped)", tol.unit or "N",
-                         math.nan, ref, math.nan, f"{tol.kind} {measure:.3g}", tol.text(), ok, ta, tb, abs_diff=d))
+                         math.nan, ref, math.nan, tol.kind, measure, tol.text(), ok, ta, tb, abs_diff=d))
     return rows
 
 

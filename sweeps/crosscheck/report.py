@@ -97,7 +97,7 @@ def crosscheck_markdown(table: pd.DataFrame, runs=None, timing_df: pd.DataFrame 
               "| reference | quantity | cases | largest difference (measure) | all pass |", "|---|---|---|---|---|"]
     keys = table.quantity.map(_quantity_key)
     for (ref, q), g in table.groupby([table.reference, keys], sort=False):
-        worst = max(g.measure, key=_measure_value)
+        worst = f"{g.kind.iloc[0]} {_fmt(g.measure.max())}".strip()
         lines.append(f"| {ref} | {q} | {g.case.nunique()} | {worst} | {'yes' if g.passed.all() else '**no**'} |")
     lines += ["", "## Table", "", to_markdown(table), ""]
     if timing_df is not None:
@@ -118,14 +118,6 @@ def crosscheck_markdown(table: pd.DataFrame, runs=None, timing_df: pd.DataFrame 
     return "\n".join(lines)
 
 
-def _measure_value(text) -> float:
-    """The number in a measure cell ("rel 3.1e-05" -> 3.1e-05; NaN when there is none)."""
-    try:
-        return float(str(text).split()[-1])
-    except (ValueError, IndexError):
-        return -math.inf
-
-
 def headline(table: pd.DataFrame) -> str:
     """One sentence for the README: how closely TMM matches the references, and whether all rows pass."""
     parts = []
@@ -137,7 +129,7 @@ def headline(table: pd.DataFrame) -> str:
     flights = table[~table.case.str.startswith("chain")]
     if len(flights):
         q = flights.quantity.map(_quantity_key)
-        worst = {k: max((_measure_value(m) for m in flights.measure[q == k]), default=math.nan)
+        worst = {k: flights.measure[q == k].max()
                  for k in ("range_m", "flight_time_s", "peak_tension_N", "laydown_far_m", "energy_ground_J")}
         parts.append(f"on {flights.case.nunique()} full flight(s) TMM matches Exudyn to {worst['range_m']:.1e} in range, "
                      f"{worst['flight_time_s']:.1e} in flight time, {worst['peak_tension_N']:.1e} in peak tension "

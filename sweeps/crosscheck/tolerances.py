@@ -30,7 +30,6 @@ class Tolerance:
     measured: float = 0.0
     margin: float = 3.0
     unit: str = ""
-    note: str = ""
 
     def __post_init__(self):
         assert self.kind in ("rel", "abs", "of_thrust", "of_peak", "exact"), self.kind
@@ -65,8 +64,8 @@ class Tolerance:
         return f"{what} {self.limit:.2g} ({self.margin:g} x {self.measured:.2g})"
 
 
-def _t(kind, measured=0.0, margin=3.0, unit="", note=""):
-    return Tolerance(kind, measured, margin, unit, note)
+def _t(kind, measured=0.0, margin=3.0, unit=""):
+    return Tolerance(kind, measured, margin, unit)
 
 
 # Measured on paper_2019 cases 1-4 and baseline case 1 (model version 3, runs to the impact),
@@ -79,8 +78,8 @@ FLIGHT_TOLERANCES: dict[str, Tolerance] = {
     "flight_time_s": _t("rel", 9.8e-6),
     "rocket_rest_x_m": _t("rel", 1.2e-5),
     "peak_tension_N": _t("rel", 2.9e-4),
-    "peak_tension_time_s": _t("abs", 0.026, unit="s",
-                              note="case 1's peak is a plateau before burnout: its time moves by 0.025 s in Exudyn alone"),
+    # case 1's peak is a plateau before burnout: its time moves by 0.025 s in Exudyn alone
+    "peak_tension_time_s": _t("abs", 0.026, unit="s"),
     "peak_tension_powered_N": _t("rel", 2.9e-4),
     "segments_at_burnout": _t("exact", unit="1"),
     "full_deployment_time_s": _t("rel", 1.3e-5),
