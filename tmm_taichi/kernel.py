@@ -283,12 +283,8 @@ def func_stage_rocket(g, q, rows, s, info_f: ti.template(), info_i: ti.template(
                 out[b, O_AOA_MAX] = ti.abs(rs[5])
             if tension > out[b, O_PEAKT_POW]:
                 out[b, O_PEAKT_POW] = tension
-        if n == ntot and n > 0 and info_i[b, ARREST_ON] != 0 and ctl[b, CT_BROKEN] == 0.0:
-            r = g * rows + n - 1
-            d = ti.sqrt(scr[r][PX * lanes.LANES + q] ** 2 + scr[r][PY * lanes.LANES + q] ** 2)
-            fa = func_rope_tension(d - info_f[b, LSLACK], ctl[b, CT_SMAX], info_f[b, KA], info_f[b, EA])
-            if fa > out[b, O_ARREST_MAX]:
-                out[b, O_ARREST_MAX] = fa
+        if ctl[b, CT_ROPE_T] > out[b, O_ARREST_MAX]:  # this state's rope tension, from its loads pass
+            out[b, O_ARREST_MAX] = ctl[b, CT_ROPE_T]
         if ctl[b, CT_DONE] != 0.0:
             func_final_outputs(g, q, rows, n, rs[7], rs[10], info_f, info_i, seg, scr, roc, ctl, out)
         if kind == KIND_MICLIC and t >= info_f[b, TBURN] - tol and func_is_bad(out[b, O_SEG_BURN]):

@@ -78,8 +78,9 @@ N_ROC = 20
  CT_IMPACTED,  # the impact has happened (end = rest goes on)
  CT_YMIN0,     # lower of the rocket base's and nose's heights at the step start, m
  CT_MR, CT_JR,  # rocket mass kg and pitch inertia kg m^2 of the last stage-3 state (the step end)
+ CT_ROPE_T,    # the arresting rope's tension in the last loads pass, N (0 when no rope pulls)
  CT_KB,  # 5 columns: K_1 (xx, xy, yy) and b_1 (x, y) of the stage's backward sweep
- ) = range(29)
+ ) = range(30)
 CT_AB = CT_KB + 5  # 2 columns: a_B of the stage, m/s^2
 CT_FW = CT_AB + 2  # 7 columns: the forward sweep's [tail ax, tail ay, tail x, tail y, energy, tail vx, tail vy]
 CT_PL = CT_FW + 7  # 4 columns: powers W of the line's loads of the last loads pass [aero, ground, pick-up, arrest]

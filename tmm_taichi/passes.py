@@ -54,10 +54,12 @@ def func_tail_load(g, q, rows, n, x, y, vx, vy, info_f: ti.template(), info_i: t
     """Add the point load on lane q's tail (output of segment n: x, y m, vx, vy m/s) to that
     segment's ground load: the pull-out resistance of the next segment while one is left, else
     the arresting rope (docs/MODEL.md 4). Writes the loads' powers (pick-up, arrest), W, to
-    ctl[b, CT_PL + 2], [b, CT_PL + 3]; with no segment out the rocket solve has the pick-up."""
+    ctl[b, CT_PL + 2], [b, CT_PL + 3], and the rope's tension, N, to ctl[b, CT_ROPE_T]; with no
+    segment out the rocket solve has the pick-up."""
     b = g * lanes.LANES + q
     p_pick = 0.0
     p_arrest = 0.0
+    tension = 0.0
     if n > 0:
         gx = 0.0
         gy = 0.0
@@ -79,6 +81,7 @@ def func_tail_load(g, q, rows, n, x, y, vx, vy, info_f: ti.template(), info_i: t
         scr[r][GY * lanes.LANES + q] = scr[r][GY * lanes.LANES + q] + gy
     ctl[b, CT_PL + 2] = p_pick
     ctl[b, CT_PL + 3] = p_arrest
+    ctl[b, CT_ROPE_T] = tension
 
 
 @ti.func
