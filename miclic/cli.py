@@ -16,6 +16,7 @@ import logging
 import sys
 
 from .errors import ScenarioError, UnavailableError
+from .provenance import miclic_version
 
 COMMANDS = {
     "run": "run a scenario (one or the four paper cases) and write summary, history and figures",
@@ -34,17 +35,6 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def version() -> str:
-    """The installed distribution's version (package metadata), else the source tree's."""
-    from importlib import metadata
-
-    try:
-        return metadata.version("miclic")
-    except metadata.PackageNotFoundError:
-        from . import __version__
-        return __version__
-
-
 def _add_verbosity(p: argparse.ArgumentParser, default) -> None:
     p.add_argument("-v", "--verbose", action="count", default=default, help="more logging (-vv for debug)")
     p.add_argument("-q", "--quiet", action="store_true", default=default,
@@ -53,7 +43,7 @@ def _add_verbosity(p: argparse.ArgumentParser, default) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="miclic", description="Mine Clearing Line Charge flight simulation.")
-    parser.add_argument("--version", action="version", version=f"miclic {version()}")
+    parser.add_argument("--version", action="version", version=f"miclic {miclic_version()}")
     _add_verbosity(parser, None)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     for name, help_text in COMMANDS.items():

@@ -237,9 +237,9 @@ def stored_definition(out_dir: Path):
         raise ScenarioError(f"--from-sweep = '{out_dir}' is invalid: the stored sweep file does not parse ({exc})") from None
     defn = sweep_from_dict(data, source_path=source, source_text=sweep.get("source_text") or "",
                            overrides=dict(sweep.get("set") or {}))
-    batch = (sweep.get("run") or {}).get("batch_size")
-    if batch:
-        defn = defn.replace(batch_size=int(batch))
+    # the run settings the sweep ran with (--batch-size, --arch were applied before its manifest)
+    run = sweep.get("run") or {}
+    defn = defn.replace(**{k: run[k] for k in ("batch_size", "arch") if run.get(k)})
     if manifest.get("fingerprint") != defn.fingerprint:
         raise ScenarioError(f"--from-sweep = '{out_dir}' is invalid: the sweep's inputs changed since it ran "
                             f"(fingerprint {manifest.get('fingerprint')}, now {defn.fingerprint}; "

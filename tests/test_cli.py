@@ -8,6 +8,7 @@ missing GPU and bench (a process holds one Taichi runtime, with its arch and thr
 """
 
 import json
+import re
 import subprocess
 import sys
 import textwrap
@@ -118,7 +119,7 @@ def test_rerun_a_sweep_row_with_its_history(capsys, tmp_path):
     for key in ("range_m", "flight_time_s", "peak_tension_N", "segments_deployed", "end_time_s"):
         value = float("nan") if got[key] is None else got[key]  # JSON null is a NaN of the table
         assert value == pytest.approx(row[key], rel=1e-12, nan_ok=True), key
-    assert "largest relative difference 0" in stdout
+    assert re.search(r"largest relative difference 0$", stdout, re.M)  # exactly 0 (0.0003 would also start with 0)
     assert (tmp_path / "one" / "history.csv").is_file() and (tmp_path / "one" / "flight_path.png").is_file()
 
 
@@ -149,6 +150,8 @@ def test_rerun_a_sweep_row_with_its_history(capsys, tmp_path):
     (["sweep", "--from-table", "{tmp}", "--resume"], "--resume is invalid with --from-table"),
     (["sweep", "--min-straightness", "2"], "envelope.min_laydown_straightness = 2.0 is invalid"),
     (["crosscheck", "--arch", "gpu"], "argument --arch: invalid choice: 'gpu'"),
+    (["crosscheck", "--quick", "-o", "{file}"], "is an existing file; must be a directory"),
+    (["calibrate", "calibrate_paper_2019", "-o", "{file}"], "is an existing file; must be a directory"),
     (["bench", "--repeat", "0"], "--repeat = 0 is invalid: must be an integer >= 1"),
     (["bench", "--threads", "0"], "--threads = 0 is invalid"),
 ])
@@ -191,11 +194,11 @@ def test_missing_gpu_is_one_clear_line(tmp_path):
 def test_help_lists_every_command_and_every_command_takes_o_and_q():
     r = subprocess.run([sys.executable, "-m", "miclic.cli", "--help"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0
-    for cmd in ("run", "sweep", "crosscheck", "reproduce", "bench"):
+    from miclic.cli import COMMANDS, build_parser
+    for cmd in COMMANDS:
         assert cmd in r.stdout
-    from miclic.cli import build_parser
     sub = next(a for a in build_parser()._actions if a.dest == "command")
-    for name in ("run", "sweep", "crosscheck", "reproduce", "bench"):
+    for name in COMMANDS:
         flags = {o for a in sub.choices[name]._actions for o in a.option_strings}
         assert {"-o", "--out", "-q", "--quiet"} <= flags, name
 

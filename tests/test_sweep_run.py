@@ -251,4 +251,4 @@ def test_cli_crosscheck_compares_a_diverged_run_too(sweep_file, tmp_path):
     stiff = table[table["case"].str.contains("rocket.diameter=5.0")]
     status = stiff[stiff["quantity"].str.startswith("status")]
     assert len(status) == 1 and status["quantity"].iloc[0].startswith("status (diverged / ")
-    assert res.returncode == (0 if table["passed"].all() else 1), res.stderr
+    assert not status["passed"].iloc[0] and res.returncode == 1, res.stderr

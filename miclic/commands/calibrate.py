@@ -16,6 +16,9 @@ from pathlib import Path
 from miclic.errors import ScenarioError
 
 
+from .outdir import check_writable
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.epilog = (
@@ -50,7 +53,7 @@ def main(args: argparse.Namespace) -> int:
         raise ScenarioError(f"--max-flights = {args.max_flights} is invalid: must be an integer >= 1")
     budget = args.max_flights or defn.optimiser.max_flights
     per_gen = defn.popsize * defn.optimiser.restarts * len(defn.variants)
-    out = args.out or C.default_out(defn)
+    out = check_writable(args.out or C.default_out(defn))  # before any flight
     print(f"calibration '{defn.name}': {len(defn.parameters)} parameters, {len(defn.targets)} targets in "
           f"{len(defn.variants)} variants; CMA-ES {defn.optimiser.restarts} restarts x population {defn.popsize} "
           f"= {per_gen} flights per generation, budget {budget} flights -> {out}")

@@ -72,6 +72,9 @@ def _cases(args):
 def main(args) -> int:
     from sweeps import crosscheck as cc
 
+    from .outdir import check_writable
+
+    check_writable(args.out)  # before minutes of flights, not after
     cases = _cases(args)
     print(f"cross-check: {', '.join(c.name for c in cases)}", file=sys.stderr)
     runs = cc.run_cases(cases, exudyn_dt_chain=args.exudyn_dt_chain, exudyn_dt_paper=args.exudyn_dt_paper,
