@@ -22,7 +22,6 @@ from miclic import ScenarioError
 
 from .definition import EnvelopeSpec
 
-TENSION = "peak_tension_N"
 POWERED = "peak_tension_powered_N"
 ARREST = "peak_arrest_force_N"
 AOA = "max_abs_aoa_powered_deg"
@@ -131,7 +130,7 @@ def binding(group: pd.DataFrame, sat: pd.DataFrame, spec: EnvelopeSpec) -> str:
     return "+".join(names)
 
 
-def axis_bound(value, values, name: str) -> str:
+def axis_bound(value, values) -> str:
     """'lower' or 'upper' when `value` is the smallest or largest of the swept `values`, else ''."""
     vs = sorted(set(float(v) for v in values))
     if len(vs) < 2 or value is None or not math.isfinite(float(value)):
@@ -176,7 +175,7 @@ def best_designs(df: pd.DataFrame, spec: EnvelopeSpec) -> pd.DataFrame:
             row["n_feasible"] = int(ok.loc[group.index].sum())
             row["n_runs"] = int(len(group))
             row["limited_by"] = binding(group, sat.loc[group.index], spec)
-            row["at_bound"] = axis_bound(row[bx], xs, spec.x) if i is not None else ""
+            row["at_bound"] = axis_bound(row[bx], xs) if i is not None else ""
             row["note"] = bound_note({spec.x: row["at_bound"]})
             rows.append(row)
     return pd.DataFrame(rows)
@@ -197,7 +196,7 @@ def profile_summary(best: pd.DataFrame, spec: EnvelopeSpec, df: pd.DataFrame | N
             row.update({spec.y: top[spec.y], bx: top[bx], spec.objective: top[spec.objective]})
             row.update({k: top[k] for k in (POWERED, ARREST, AOA, STRAIGHT) if k in top.index})
             row["limited_by"] = top["limited_by"]
-            bounds = {spec.x: top["at_bound"], spec.y: axis_bound(top[spec.y], ys, spec.y)}
+            bounds = {spec.x: top["at_bound"], spec.y: axis_bound(top[spec.y], ys)}
             row["at_bound"] = "+".join(f"{b} {AXIS_NAMES.get(k, k)}" for k, b in bounds.items() if b)
             row["note"] = bound_note(bounds)
         rows.append(row)

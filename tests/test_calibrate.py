@@ -225,8 +225,6 @@ BAD = [
 @pytest.mark.parametrize("change, message", BAD, ids=[m.split(" =")[0].split(":")[0] for _, m in BAD])
 def test_a_bad_file_gives_one_line_naming_the_field(change, message):
     spec = {**_synthetic_spec(), **change}
-    if "targets" in change or "variants" in change:
-        spec["targets"] = change.get("targets", spec["targets"])
     with pytest.raises(ScenarioError) as err:
         calibration_from_dict(spec)
     text = str(err.value)

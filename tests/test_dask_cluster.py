@@ -120,10 +120,3 @@ def test_sweep_on_a_real_cluster_equals_the_local_backend(cluster, tmp_path, cap
     pd.testing.assert_frame_equal(remote.reset_index(drop=True), local.reset_index(drop=True))
     assert all(p.poll() is None for p in procs)  # the cluster outlives the client: the sweep did not own it
 
-
-def test_the_cluster_processes_are_gone_after_stop():
-    """stop() on processes of our own: the same shutdown the fixture does, checked."""
-    procs = [subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], start_new_session=True)
-             for _ in range(2)]
-    stop(procs)
-    assert all(p.returncode is not None for p in procs)

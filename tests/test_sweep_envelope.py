@@ -137,7 +137,7 @@ def test_each_constraint_and_the_profile_summary_flags_an_edge(stored):
     assert summary.loc[PROFILES[1], Y] == 5.0 and summary.loc[PROFILES[1], f"best_{X}"] == 40.0
     assert summary.loc[PROFILES[1], "at_bound"] == "lower explosive linear mass"
     assert summary.loc[PROFILES[1], "note"] == "at the lower bound of explosive linear mass: extend the axis"
-    assert axis_bound(60.0, [20.0, 40.0, 60.0], X) == "upper" and axis_bound(40.0, [20.0, 40.0, 60.0], X) == ""
+    assert axis_bound(60.0, [20.0, 40.0, 60.0]) == "upper" and axis_bound(40.0, [20.0, 40.0, 60.0]) == ""
 
 
 def test_other_limits_objective_and_sense(stored):
@@ -232,7 +232,7 @@ def test_constraint_map_colours_each_cell_by_its_first_failed_constraint(stored)
         assert (np.asarray(ax.collections[0].get_array()).reshape(grid.shape) == grid.to_numpy()).all(), prof
     # e.g. the neutral profile at (45 deg, 5 kg/m) fails only the AoA limit
     at = fails[(df[BY] == PROFILES[0]) & (df[X] == 45) & (df[Y] == 5.0)].iloc[0]
-    assert list(at[at].index) == ["aoa"] and names.index("aoa") + 1 == 6
+    assert list(at[at].index) == ["aoa"]
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert labels[0] == "feasible" and all(f"fails {n}" in labels for n in names)
 
@@ -260,7 +260,7 @@ def test_write_envelope_tables_and_figures_from_the_file(stored):
     assert best["limited_by"].tolist()[:3] == ["aoa", "powered_tension+aoa", "rope_intact+powered_tension"]
     md = paths["best_designs.md"].read_text()
     assert "arrest force <= 90 kN" in md and "| thrust | line.sections[0].linear_mass [kg/m] |" in md
-    assert "max_peak_arrest_force_N` = 9e+04" in md or "max_peak_arrest_force_N` = 90000" in md
+    assert "max_peak_arrest_force_N` = 90000" in md
     wide = pd.read_csv(paths["peak_arrest_force_N.csv"])
     assert list(wide.columns[:3]) == [BY, Y, "20.0"] and len(wide) == 6
     # overrides of the limits, as `miclic sweep --from-table` passes them

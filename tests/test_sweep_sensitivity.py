@@ -71,7 +71,9 @@ def test_sobol_indices_of_the_ishigami_function_and_a_dummy_input(tmp_path):
         assert abs(row.S1 - s1) <= row.S1_conf + 0.02, (name, row.S1, s1)
         assert abs(row.ST - st) <= row.ST_conf + 0.02, (name, row.ST, st)
     dummy = got.loc["rocket_aero.cd0"]
-    assert abs(dummy.ST) <= dummy.ST_conf  # an input that does not enter: ST = 0 within its interval
+    # an input that does not enter: its runs are bit-identical to their base rows, so ST = S1 = 0
+    # exactly (a check against its interval would compare 0 with 0)
+    assert dummy.ST == 0.0 and dummy.S1 == 0.0
     s2 = res.second_order[res.second_order.output == "range_m"].set_index(["input", "input_2"])["S2"]
     assert s2[("pullout.beta", "line.ct")] == pytest.approx(0.2437, abs=0.1)  # the x1 x3 interaction
     assert abs(s2[("pullout.beta", "line.cn")]) < 0.1
@@ -354,7 +356,7 @@ def test_real_sweep_one_axis_has_s1_near_one_and_the_dummy_st_zero(one_axis_run)
     # assumes independent points; the scrambled Sobol' points do much better), so 0.02 is 5 times
     # the error of S1.
     assert abs(scale.S1 - 1.0) <= min(scale.S1_conf, 0.02) and abs(scale.ST - 1.0) <= min(scale.ST_conf, 0.02)
-    assert abs(dummy.ST) <= dummy.ST_conf and abs(dummy.S1) <= max(dummy.S1_conf, 1e-12)
+    assert dummy.ST == 0.0 and dummy.S1 == 0.0  # bit-identical runs: exactly 0
     assert {"indices.csv", "sensitivity.md", "sensitivity.json", "sensitivity_range_m.png"} <= set(paths)
     csv = pd.read_csv(paths["indices.csv"])
     assert set(csv.output) == {"range_m", "flight_time_s"} and len(csv) == 4

@@ -174,10 +174,6 @@ class CalibrationDefinition:
         return Path(self.source_path).parent if self.source_path else Path.cwd()
 
     @property
-    def variant_names(self) -> tuple[str, ...]:
-        return tuple(n for n, _ in self.variants)
-
-    @property
     def popsize(self) -> int:
         n = len(self.parameters)
         return self.optimiser.popsize or 4 + int(3 * math.log(n))
