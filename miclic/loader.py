@@ -315,6 +315,14 @@ def apply_overrides(scenario: Scenario, overrides: Mapping[str, Any], base_dir: 
     return Scenario(**parts)
 
 
+def get_value(scenario: Scenario, key: str) -> Any:
+    """The value of a dotted key ('line.sections[0].diameter') in a scenario; the reverse of set_value."""
+    obj: Any = scenario
+    for tok in parse_key(key):
+        obj = obj[tok] if isinstance(tok, int) else getattr(obj, tok)
+    return obj
+
+
 def set_value(scenario: Scenario, key: str, value: Any, base_dir: Path | None = None) -> Scenario:
     """One override (see apply_overrides). `thrust.case|table|eng` replace the whole curve."""
     return apply_overrides(scenario, {key: value}, base_dir)

@@ -57,7 +57,7 @@ import numpy as np
 
 import miclic
 from miclic import Scenario, ScenarioError
-from miclic.loader import apply_overrides, parse_key, resolve_scenario_path, resolve_toml
+from miclic.loader import apply_overrides, get_value, parse_key, resolve_scenario_path, resolve_toml
 
 from ..reproduce import sensitivity as S
 from ..fields import expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown
@@ -332,7 +332,7 @@ def _parameters(spec, scenario: Scenario, scenarios: Mapping[str, Scenario], fix
         for vname, over in variants.items():
             _expect(key not in dict(over), f"{where}.key", key, f"a key variant {vname!r} does not set")
         try:
-            current = _value_of(scenario, key)
+            current = get_value(scenario, key)
         except (AttributeError, IndexError, TypeError, ValueError):
             raise ScenarioError(f"{where}.key = {key!r} is invalid: must name a field of the base scenario "
                                 "(e.g. pullout.beta, line.sections[0].diameter)") from None
@@ -432,9 +432,3 @@ def _optimiser(spec, n_params: int, n_variants: int) -> Optimiser:
     _expect(_is_num(tol_f) and tol_f >= 0, "optimiser.tol_objective", tol_f, "a number >= 0")
     return Optimiser(method, restarts, seed, popsize, float(sigma0), max_flights, max_gen, float(tol_x), float(tol_f))
 
-
-def _value_of(scenario: Scenario, key: str):
-    obj: Any = scenario
-    for tok in parse_key(key):
-        obj = obj[tok] if isinstance(tok, int) else getattr(obj, tok)
-    return obj

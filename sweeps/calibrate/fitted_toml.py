@@ -14,7 +14,7 @@ from typing import Any, Mapping
 
 import miclic
 from miclic import ScenarioError
-from miclic.loader import THRUST_KEYS, parse_key
+from miclic.loader import THRUST_KEYS, get_value, parse_key
 from miclic.scenario_toml import toml_value
 
 
@@ -77,13 +77,7 @@ def write_fitted(base_path: Path, overrides: Mapping[str, Any], path: Path, name
     loaded = miclic.load_scenario(path)
     for key, value in overrides.items():
         if isinstance(value, float):
-            got = _get(loaded, key)
+            got = get_value(loaded, key)
             if not math.isclose(float(got), value, rel_tol=1e-12, abs_tol=0.0):
                 raise ScenarioError(f"fitted scenario {path}: {key} reads back as {got!r}, not {value!r}")
     return path
-
-
-def _get(obj, key: str):
-    for tok in parse_key(key):
-        obj = obj[tok] if isinstance(tok, int) else getattr(obj, tok)
-    return obj

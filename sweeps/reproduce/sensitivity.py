@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import logging
 import math
-import re
 from dataclasses import dataclass, field
 from typing import Mapping, Sequence
 
@@ -24,6 +23,7 @@ import numpy as np
 import pandas as pd
 
 import miclic
+from miclic.loader import get_value
 
 from ..design import unit_latin_hypercube
 from . import metrics as M
@@ -101,18 +101,9 @@ class Variant:
     per_case: dict[int, dict] = field(default_factory=dict)
 
 
-_KEY = re.compile(r"([a-z_0-9]+)(?:\[(\d+)\])?")
-
-
 def baseline_value(key: str, scenario: miclic.Scenario | None = None) -> float:
-    """The shipped paper_2019 value of a dotted key such as 'line.sections[0].diameter'."""
-    obj = scenario or miclic.load_scenario("paper_2019")
-    for part in key.split("."):
-        name, idx = _KEY.fullmatch(part).groups()
-        obj = getattr(obj, name)
-        if idx is not None:
-            obj = obj[int(idx)]
-    return float(obj)
+    """The shipped paper_2019 value (or `scenario`'s) of a dotted key such as 'line.sections[0].diameter'."""
+    return float(get_value(scenario or miclic.load_scenario("paper_2019"), key))
 
 
 def oat_variants(params: Sequence[Parameter], printed_burn: bool = True) -> list[Variant]:
