@@ -10,7 +10,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 
-def fig_convergence(history: pd.DataFrame, n_targets: int, *, reference: float | None = None, path=None):
+def fig_convergence(history: pd.DataFrame, n_targets: int, *, path=None):
     """Best-so-far normalised distance against flights, one line per restart (dots: each
     generation's best); and each restart's CMA step size sigma (box units) against generation."""
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
@@ -18,8 +18,6 @@ def fig_convergence(history: pd.DataFrame, n_targets: int, *, reference: float |
         line, = ax.plot(d["flights"], np.sqrt(d["best_so_far"] / n_targets), label=f"restart {r}")
         ax.plot(d["flights"], np.sqrt(d["generation_best"] / n_targets), ".", ms=3, color=line.get_color(), alpha=0.4)
         bx.plot(d["generation"], d["sigma"], color=line.get_color(), label=f"restart {r}")
-    if reference is not None:
-        ax.axhline(reference, color="k", ls=":", lw=1, label=f"reference {reference:g}")
     ax.set_yscale("log")
     ax.set_xlabel("flights (all restarts) [1]")
     ax.set_ylabel("normalised distance, best so far [1]")
@@ -44,14 +42,13 @@ def fig_profiles(profile: pd.DataFrame, fit: pd.DataFrame, labels: dict[str, str
     rows = -(-n // cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.8 * rows), squeeze=False)
     fitted = fit.set_index("parameter")
-    lo_d = profile["distance"].min()
     for ax, key in zip(axes.flat, keys):
         d = profile[profile["parameter"] == key]
         ax.plot(d["value"], d["distance"], "-o", ms=3)
         v, se = fitted.loc[key, "value"], fitted.loc[key, "std_error"]
         if np.isfinite(se):
             ax.axvspan(v - se, v + se, color="C1", alpha=0.2, lw=0)
-        ax.plot([v], [fitted.loc[key, "distance"]] if "distance" in fitted else [lo_d], "o", color="C1")
+        ax.plot([v], [fitted.loc[key, "distance"]], "o", color="C1")
         ax.set_xlabel((labels or {}).get(key, key), fontsize=8)
         ax.set_ylabel("distance [1]", fontsize=8)
         ax.grid(True, alpha=0.3)

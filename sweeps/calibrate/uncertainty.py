@@ -110,10 +110,10 @@ def _covariance(jac: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     return se, corr, condition
 
 
-def profiles(defn: CalibrationDefinition, best_values, points: int | None = None) -> tuple[pd.DataFrame, int, float]:
+def profiles(defn: CalibrationDefinition, best_values) -> tuple[pd.DataFrame, int, float]:
     """(long table parameter, value, objective, distance, flights, kernel s): each parameter on
-    `points` box points, the others at `best_values`, all in one batch."""
-    k = points or defn.profile_points
+    `defn.profile_points` box points, the others at `best_values`, all in one batch."""
+    k = defn.profile_points
     n = len(defn.parameters)
     u0 = _unit_point(defn, best_values)
     grid = np.linspace(0.0, 1.0, k)
