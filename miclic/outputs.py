@@ -42,6 +42,8 @@ SUMMARY: dict[str, tuple[str, str]] = {
 ENERGY_TERMS = ("energy_thrust_J", "energy_aero_rocket_J", "energy_aero_line_J", "energy_ground_J",
                 "energy_pickup_J", "energy_arrest_J", "energy_mass_loss_J")
 SUMMARY_KEYS = tuple(SUMMARY)
+#: The summary keys that hold numbers (what envelopes and sensitivity studies can use).
+NUMERIC_SUMMARY_KEYS = tuple(k for k in SUMMARY_KEYS if k not in ("status", "arrest_broken"))
 
 #: History columns, sampled every `outputs.history_every` steps: column -> unit.
 HISTORY: dict[str, str] = {

@@ -57,6 +57,7 @@ import miclic
 from miclic import ScenarioError, Scenario
 from miclic.loader import (apply_overrides, parse_key, resolve_scenario_path, resolve_toml, set_value, shipped,
                            thrust_from_spec)
+from miclic.outputs import NUMERIC_SUMMARY_KEYS
 from miclic.thrust import ThrustCurve
 from .fields import expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown
 
@@ -152,7 +153,7 @@ class EnvelopeSpec:
         q = self.quantities
         if isinstance(q, str) or not isinstance(q, (list, tuple)) or not q or not all(isinstance(s, str) for s in q):
             raise ScenarioError(f"envelope.quantities = {q!r} is invalid: must be a non-empty list of summary keys")
-        numeric = [k for k in miclic.SUMMARY_KEYS if k not in ("status", "arrest_broken")]
+        numeric = NUMERIC_SUMMARY_KEYS
         for name, keys in (("objective", [self.objective]), ("quantities", list(q))):
             bad = [k for k in keys if k not in numeric]
             if bad:
@@ -476,7 +477,7 @@ def _design_from_spec(spec: Any, axes: list[Axis]) -> tuple[str, int | None, int
         out = options["outputs"]
         _expect(isinstance(out, list) and out and all(isinstance(s, str) for s in out), "design.outputs", out,
                 "a non-empty array of summary keys, e.g. ['range_m', 'peak_tension_N']")
-        numeric = [k for k in miclic.SUMMARY_KEYS if k != "status"]
+        numeric = NUMERIC_SUMMARY_KEYS
         for s in out:
             _expect(s in numeric, "design.outputs", s, f"a numeric summary key, one of {', '.join(numeric)}")
         _expect(len(set(out)) == len(out), "design.outputs", out, "an array that names each output once")

@@ -253,6 +253,8 @@ BAD = [
      "design.outputs = ['range_m'] is invalid: must be absent for kind = 'grid'"),
     ("unknown output", '[design]\nkind = "sobol"\nsamples = 8\noutputs = ["range"]\n' + AXIS,
      "design.outputs = 'range' is invalid: must be a numeric summary key"),
+    ("boolean output", '[design]\nkind = "sobol"\nsamples = 8\noutputs = ["arrest_broken"]\n' + AXIS,
+     "design.outputs = 'arrest_broken' is invalid: must be a numeric summary key"),
     ("bad confidence", '[design]\nkind = "sobol"\nsamples = 8\nconfidence = 95\n' + AXIS,
      "design.confidence = 95 is invalid: must be a number >= 0.5 and < 1"),
     ("too few resamples", '[design]\nkind = "sobol"\nsamples = 8\nresamples = 5\n' + AXIS,
