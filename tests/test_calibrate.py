@@ -238,8 +238,10 @@ def test_bad_toml_and_bad_cli_values_exit_2_with_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert err.startswith("miclic calibrate: error: calibration file") and "\n" not in err
     good = _write(tmp_path, _synthetic_spec())
-    assert cli_main(["calibrate", str(good), "--max-flights", "0"]) == 2
-    assert "--max-flights = 0 is invalid" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop:  # argparse's one-line error
+        cli_main(["calibrate", str(good), "--max-flights", "0"])
+    assert stop.value.code == 2
+    assert "argument --max-flights: 0 is invalid: must be an integer >= 1" in capsys.readouterr().err
     assert cli_main(["calibrate", str(good), "--dry-run"]) == 0
     assert "valid; nothing flown" in capsys.readouterr().out
     docs = Path(__file__).resolve().parents[1] / "docs"   # results never go where tracked files are

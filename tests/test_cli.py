@@ -152,8 +152,11 @@ def test_rerun_a_sweep_row_with_its_history(capsys, tmp_path):
     (["crosscheck", "--arch", "gpu"], "argument --arch: invalid choice: 'gpu'"),
     (["crosscheck", "--quick", "-o", "{file}"], "is an existing file; must be a directory"),
     (["calibrate", "calibrate_paper_2019", "-o", "{file}"], "is an existing file; must be a directory"),
-    (["bench", "--repeat", "0"], "--repeat = 0 is invalid: must be an integer >= 1"),
-    (["bench", "--threads", "0"], "--threads = 0 is invalid"),
+    (["bench", "--repeat", "0"], "argument --repeat: 0 is invalid: must be an integer >= 1"),
+    (["bench", "--threads", "0"], "argument --threads: 0 is invalid"),
+    (["bench", "--batch", "5", "0"], "argument --batch: 0 is invalid"),
+    (["sweep", "--batch-size", "0"], "argument --batch-size: 0 is invalid"),
+    (["sweep", "--workers", "zero"], "argument --workers: 'zero' is invalid: must be an integer >= 1"),
 ])
 def test_bad_input_is_one_clear_line(capsys, tmp_path, args, expect):
     (tmp_path / "file").write_text("x")

@@ -4,15 +4,15 @@
 import json
 from pathlib import Path
 
-from miclic.errors import ScenarioError
+from .argtypes import positive_int
 
 
 def add_arguments(p):
-    p.add_argument("--batch", type=int, nargs="+", default=[1, 64, 512], help="batch sizes (default 1 64 512)")
+    p.add_argument("--batch", type=positive_int, nargs="+", default=[1, 64, 512], help="batch sizes (default 1 64 512)")
     p.add_argument("--arch", default="cpu", choices=["cpu", "cuda"], help="Taichi backend (default cpu)")
     p.add_argument("--case", type=int, default=1, choices=[1, 2, 3, 4], help="paper thrust case (default 1)")
-    p.add_argument("--repeat", type=int, default=1, help="launches per batch size, >= 1; the best is reported")
-    p.add_argument("--threads", type=int, default=None, help="CPU threads (default: all cores)")
+    p.add_argument("--repeat", type=positive_int, default=1, help="launches per batch size; the best is reported")
+    p.add_argument("--threads", type=positive_int, default=None, help="CPU threads (default: all cores)")
     p.add_argument("--end", default="impact", choices=["impact", "rest"],
                    help="integration.end of the workload (default impact: comparable with earlier figures)")
     p.add_argument("-o", "--out", type=Path, default=None, metavar="DIR",
@@ -20,10 +20,6 @@ def add_arguments(p):
 
 
 def main(args) -> int:
-    for flag, value in (("--batch", min(args.batch)), ("--repeat", args.repeat), ("--threads", args.threads)):
-        if value is not None and value < 1:
-            shown = args.batch if flag == "--batch" else value
-            raise ScenarioError(f"{flag} = {shown} is invalid: must be an integer >= 1")
     path = None
     if args.out is not None:
         from .outdir import check_writable

@@ -16,6 +16,7 @@ from pathlib import Path
 from miclic.errors import ScenarioError
 
 
+from .argtypes import positive_int
 from .outdir import check_writable
 
 
@@ -34,7 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="output folder (default: ./results/calibrate/<name>); never a folder of tracked files")
     parser.add_argument("--resume", action="store_true", help="continue the calibration saved in --out (state.pkl)")
     parser.add_argument("--overwrite", action="store_true", help="delete a previous calibration's files in --out first")
-    parser.add_argument("--max-flights", type=int, default=None, metavar="N",
+    parser.add_argument("--max-flights", type=positive_int, default=None, metavar="N",
                         help="flight budget of the optimiser (default: the file's optimiser.max_flights)")
     parser.add_argument("--write-docs", type=Path, nargs="?", const=Path("docs"), default=None, metavar="DOCS",
                         help="also copy the figures and tables to DOCS/figures/calibrate_<name>_* (default DOCS: docs)")
@@ -49,8 +50,6 @@ def main(args: argparse.Namespace) -> int:
     if args.resume and args.overwrite:
         raise ScenarioError("--resume and --overwrite are invalid together: continue the saved calibration "
                             "(--resume) or start again (--overwrite)")
-    if args.max_flights is not None and args.max_flights < 1:
-        raise ScenarioError(f"--max-flights = {args.max_flights} is invalid: must be an integer >= 1")
     budget = args.max_flights or defn.optimiser.max_flights
     per_gen = defn.popsize * defn.optimiser.restarts * len(defn.variants)
     out = check_writable(args.out or C.default_out(defn))  # before any flight

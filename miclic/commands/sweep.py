@@ -17,6 +17,8 @@ from pathlib import Path
 
 from miclic.errors import ScenarioError
 
+from .argtypes import positive_int
+
 log = logging.getLogger("miclic.sweep")
 
 #: Command-line overrides of the sweep file's [envelope] (flag, EnvelopeSpec field, metavar, help).
@@ -56,9 +58,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="local: in this process (default); dask: a dask.distributed LocalCluster")
     parser.add_argument("--scheduler", metavar="tcp://HOST:PORT",
                         help="use this running Dask scheduler (implies --backend dask; not with --workers)")
-    parser.add_argument("--workers", type=int, default=None,
+    parser.add_argument("--workers", type=positive_int, default=None,
                         help="LocalCluster worker processes with --backend dask (default: one per core)")
-    parser.add_argument("--batch-size", type=int, default=None,
+    parser.add_argument("--batch-size", type=positive_int, default=None,
                         help="simulations per kernel launch and per Parquet part (default: the sweep file's run.batch_size)")
     parser.add_argument("--arch", default=None, choices=("cpu", "cuda"),
                         help="Taichi arch (default: the sweep file's run.arch, else cpu)")
@@ -129,10 +131,6 @@ def main(args: argparse.Namespace) -> int:
 
     args.out = check_writable(args.out or Path("results"))
     defn = sweeps.load_sweep(args.sweep, overrides=parse_assignments(args.set))
-    if args.batch_size is not None and args.batch_size < 1:
-        raise ScenarioError(f"--batch-size = {args.batch_size} is invalid: must be an integer >= 1")
-    if args.workers is not None and args.workers < 1:
-        raise ScenarioError(f"--workers = {args.workers} is invalid: must be an integer >= 1")
     if envelope_overrides(args):
         import dataclasses
         defn = defn.replace(envelope=dataclasses.replace(defn.envelope, **envelope_overrides(args)))
