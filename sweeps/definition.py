@@ -65,7 +65,7 @@ TOP_KEYS = ("name", "description", "base", "set", "design", "axes", "run", "enve
 AXIS_KEYS = ("key", "values", "linspace", "range", "bounds", "distribution", "mean", "std")
 AXIS_SPECS = ("values", "linspace", "range", "bounds")
 DISTRIBUTIONS = ("uniform", "log-uniform", "normal")
-DESIGN_KEYS = ("kind", "samples", "seed", "second_order", "levels", "outputs", "resamples", "confidence")
+DESIGN_KEYS = ("kind", "samples", "seed", "second_order", "levels", "outputs", "resamples", "confidence", "nan_as")
 DESIGNS = ("grid", "lhs", "sobol", "morris")
 SENSITIVITY_DESIGNS = ("sobol", "morris")
 RUN_KEYS = ("batch_size", "arch")
@@ -170,7 +170,7 @@ class DesignOptions:
     """The [design] settings of the sensitivity designs (sobol, morris; docs/SENSITIVITY.md).
 
     `second_order` and `levels` decide the rows (they are in the fingerprint); `outputs`,
-    `resamples` and `confidence` only the analysis after the flights.
+    `resamples`, `confidence` and `nan_as` only the analysis after the flights.
     """
 
     second_order: bool = False  # sobol: also the pairwise indices S2 (N (2D + 2) runs instead of N (D + 2))
@@ -178,6 +178,9 @@ class DesignOptions:
     outputs: tuple[str, ...] = ("range_m", "peak_tension_N")  # summary keys analysed
     resamples: int = 1000  # bootstrap resamples of the confidence intervals
     confidence: float = 0.95  # confidence level of the intervals
+    # (output, value): the value a NaN of that output stands for in a run that flew (a quantity
+    # the model leaves undefined, e.g. the arrest force of a line that never fully deployed: 0 N)
+    nan_as: tuple[tuple[str, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -272,7 +275,8 @@ class SweepDefinition:
             "run": {"batch_size": self.batch_size, "arch": self.arch},
             "envelope": dataclasses.asdict(self.envelope),
             "n_runs": self.n_runs, "source_path": self.source_path, "source_text": self.source_text,
-            **({"analysis": {k: _jsonable(getattr(self.options, k)) for k in ("outputs", "resamples", "confidence")}}
+            **({"analysis": {k: _jsonable(getattr(self.options, k)) for k in ("outputs", "resamples", "confidence")},
+                                 "nan_as": dict(self.options.nan_as)}
                if self.design in SENSITIVITY_DESIGNS else {}),
         }
 
@@ -457,7 +461,7 @@ def _design_from_spec(spec: Any, axes: list[Axis]) -> tuple[str, int | None, int
                     "bounded for kind = 'morris' (its levels include the 0 and 1 quantiles): give bounds = [low, high] "
                     "to truncate the normal, or use kind = 'sobol'")
     options = {}
-    for key in ("second_order", "levels", "outputs", "resamples", "confidence"):
+    for key in ("second_order", "levels", "outputs", "resamples", "confidence", "nan_as"):
         if key not in spec:
             continue
         value = spec[key]
@@ -490,10 +494,22 @@ def _design_from_spec(spec: Any, axes: list[Axis]) -> tuple[str, int | None, int
         c = options["confidence"]
         _expect(_is_num(c) and 0.5 <= c < 1, "design.confidence", c, "a number >= 0.5 and < 1, e.g. 0.95")
         options["confidence"] = float(c)
+    if "nan_as" in options:
+        options["nan_as"] = _nan_as(options["nan_as"], options.get("outputs", DesignOptions.outputs))
     opts = DesignOptions(**options)
     n = design_runs(kind, samples, opts, axes)
     _expect(n <= MAX_RUNS, "design", f"{n} runs", f"at most {MAX_RUNS} runs")
     return kind, samples, seed, opts
+
+
+def _nan_as(spec: Any, outputs: tuple[str, ...]) -> tuple[tuple[str, float], ...]:
+    """design.nan_as = { output = value }: checked against the analysed outputs."""
+    _expect(isinstance(spec, Mapping) and spec, "design.nan_as", spec,
+            "a table of output = number, e.g. { peak_arrest_force_N = 0.0 } (the value a NaN stands for)")
+    for out, value in spec.items():
+        _expect(out in outputs, "design.nan_as", out, f"one of design.outputs ({', '.join(outputs)})")
+        _expect(_is_num(value) and math.isfinite(value), f"design.nan_as.{out}", value, "a finite number")
+    return tuple((out, float(value)) for out, value in spec.items())
 
 
 def _axis_from_spec(spec: Any, where: str, scenario: Scenario, base_dir: Path) -> Axis:

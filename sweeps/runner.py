@@ -209,11 +209,7 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
         raise ScenarioError("--resume together with --overwrite is invalid: resume keeps the results in the output "
                             "directory, overwrite deletes them; give one")
 
-    table = points(defn)
-    validate_points(defn, table)  # every point is a valid Scenario before anything runs
-    plan = batches(len(table), defn.batch_size)
-    sizes = {b.index: b.size for b in plan}
-
+    # the output directory is checked first: validating every point takes about 1 ms a point
     existing = storage.existing_parts(out_dir)
     manifest = storage.read_manifest(out_dir)
     if existing and not (resume or overwrite):
@@ -223,6 +219,11 @@ def run_sweep(defn: SweepDefinition, out_dir: str | Path, *, backend: Any = "loc
         raise ScenarioError(f"--resume in '{out_dir}' is invalid: the results there come from a different sweep "
                             f"(fingerprint {manifest.get('fingerprint')}, this one {defn.fingerprint}; it covers "
                             f"{'; '.join(FINGERPRINT_FIELDS)}); use another --out or --overwrite")
+
+    table = points(defn)
+    validate_points(defn, table)  # every point is a valid Scenario before anything runs
+    plan = batches(len(table), defn.batch_size)
+    sizes = {b.index: b.size for b in plan}
     if overwrite and not resume:
         storage.clear(out_dir)
     done = storage.completed_batches(out_dir, defn, sizes) if resume else set()

@@ -121,6 +121,17 @@ def test_failed_runs_are_reported_never_dropped(tmp_path):
     table.loc[[5, 17], "status"] = "ok"
     res = analyze(table, defn)
     assert res.analysed == ("peak_tension_N",) and list(res.refused) == ["range_m"]
+    # design.nan_as: the NaN of the ok run stands for a number (counted); diverged runs still refuse
+    filled = sweeps.sweep_from_dict({**_toml(defn), "design": {**_toml(defn)["design"], "nan_as": {"range_m": 0.0}}})
+    assert filled.fingerprint == defn.fingerprint  # an analysis setting: resume re-analyses, flies nothing
+    res = analyze(table, filled)
+    assert res.substituted == {"range_m": (1, 0.0)} and res.analysed == ("range_m", "peak_tension_N")
+    by_hand = table.copy()
+    by_hand.loc[40, "range_m"] = 0.0
+    pd.testing.assert_frame_equal(res.indices, analyze(by_hand, defn).indices)
+    table.loc[5, "status"] = "diverged"
+    assert analyze(table, filled).refused["range_m"].startswith("1 of 384 runs have no finite range_m (1 diverged; sim_id 5)")
+    table.loc[5, "status"] = "ok"
     # a constant output has nothing to apportion
     table["peak_tension_N"] = 7.0
     assert "is 7 in every run: no variance" in analyze(table, defn).refused["peak_tension_N"]
@@ -259,6 +270,13 @@ BAD = [
      "design.confidence = 95 is invalid: must be a number >= 0.5 and < 1"),
     ("too few resamples", '[design]\nkind = "sobol"\nsamples = 8\nresamples = 5\n' + AXIS,
      "design.resamples = 5 is invalid: must be an integer between 10 and 100000"),
+    ("nan_as for an output not analysed", '[design]\nkind = "sobol"\nsamples = 8\noutputs = ["range_m"]\n'
+                                          'nan_as = { peak_arrest_force_N = 0.0 }\n' + AXIS,
+     "design.nan_as = 'peak_arrest_force_N' is invalid: must be one of design.outputs (range_m)"),
+    ("nan_as not a number", '[design]\nkind = "sobol"\nsamples = 8\noutputs = ["range_m"]\nnan_as = { range_m = "zero" }\n'
+                            + AXIS, "design.nan_as.range_m = 'zero' is invalid: must be a finite number"),
+    ("nan_as not a table", '[design]\nkind = "sobol"\nsamples = 8\nnan_as = 0.0\n' + AXIS,
+     "design.nan_as = 0.0 is invalid: must be a table of output = number"),
     ("normal without std", '[design]\nkind = "sobol"\nsamples = 8\n[[axes]]\nkey = "environment.wind"\n'
                            'distribution = "normal"\nmean = 0.0\n',
      "axes[0].std = (missing) is invalid: must be a number: distribution = 'normal' needs mean and std"),
@@ -299,6 +317,7 @@ def test_shipped_study_is_valid():
     assert defn.n_runs == defn.samples * 17 and defn.samples & (defn.samples - 1) == 0
     assert defn.options.outputs == ("range_m", "laydown_far_m", "laydown_straightness", "peak_tension_powered_N",
                                     "peak_arrest_force_N", "segments_deployed")
+    assert defn.options.nan_as == (("peak_arrest_force_N", 0.0),)
     assert sweeps.load_sweep("sensitivity_baseline").fingerprint == defn.fingerprint
 
 

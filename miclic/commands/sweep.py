@@ -251,6 +251,8 @@ def _write_sensitivity(results: Path, out: Path, defn=None) -> None:
     """The sensitivity tables and figures from the stored results.parquet (docs/SENSITIVITY.md)."""
     from sweeps.sensitivity import write_sensitivity
     result, paths = write_sensitivity(results, out, defn)
+    for o, (n, v) in result.substituted.items():
+        print(f"sensitivity: {o}: NaN in {n} of {result.n_runs} runs taken as {v:g} (design.nan_as)")
     for o, why in result.refused.items():
         print(f"sensitivity: {o} not analysed: {why}")
     for w in result.warnings:

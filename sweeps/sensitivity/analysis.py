@@ -16,6 +16,10 @@ value of any output; an output with a non-finite value in any run (those runs, o
 that stays NaN, e.g. a lay-down when the line never fully deployed) is not analysed, and the
 result says which output, how many runs, their statuses and their first sim_ids. An output
 that is the same in every run has no variance to apportion and is reported the same way.
+Where the model leaves a quantity undefined in a run that flew (peak_arrest_force_N is NaN
+when the line never fully deployed: the rope never pulled), `design.nan_as` names the value
+that NaN stands for (there 0 N); the result counts the runs it stood in for (`substituted`),
+and diverged or failed runs still keep the output out.
 
 An interval wider than MAX_WIDTH (0.1, the full width 2 conf; Morris: of mu* / the largest mu*)
 gives a warning with the samples that would bring it under MAX_WIDTH: the intervals shrink
@@ -56,7 +60,8 @@ class SensitivityResult:
     indices: one row per (output, input), columns SOBOL_COLUMNS or MORRIS_COLUMNS.
     second_order: one row per (output, input pair), S2_COLUMNS (Sobol with second_order only).
     refused: output -> why it was not analysed. warnings: intervals wider than MAX_WIDTH.
-    statuses: status -> number of runs.
+    statuses: status -> number of runs. substituted: output -> (runs whose NaN was taken as
+    design.nan_as's value, that value).
     """
 
     kind: str
@@ -71,6 +76,7 @@ class SensitivityResult:
     refused: dict[str, str]
     warnings: list[str]
     statuses: dict[str, int]
+    substituted: dict[str, tuple[int, float]] = dataclasses.field(default_factory=dict)
 
     @property
     def analysed(self) -> tuple[str, ...]:
@@ -97,10 +103,16 @@ def analyze(table: pd.DataFrame, defn: SweepDefinition, outputs: tuple[str, ...]
     failed = np.isin(status, FAILED)
     problem = salib_problem(defn)
     opts = defn.options
-    rows, s2_rows, refused, warnings = [], [], {}, []
+    rows, s2_rows, refused, warnings, substituted = [], [], {}, [], {}
+    nan_as = dict(opts.nan_as)
     x_unit = unit_sample(defn) if defn.design == "morris" else None
     for out in outputs:
         y = pd.to_numeric(table[out], errors="coerce").to_numpy(dtype=float)
+        if out in nan_as:
+            fill = np.isnan(y) & ~failed
+            if fill.any():
+                y = np.where(fill, nan_as[out], y)
+                substituted[out] = (int(fill.sum()), nan_as[out])
         bad = failed | ~np.isfinite(y)
         if bad.any():
             refused[out] = _failure_text(out, bad, status, table["sim_id"].to_numpy())
@@ -140,7 +152,8 @@ def analyze(table: pd.DataFrame, defn: SweepDefinition, outputs: tuple[str, ...]
     counts = {str(k): int(v) for k, v in pd.Series(status).value_counts().items()}
     return SensitivityResult(kind=defn.design, outputs=outputs, inputs=tuple(problem["names"]), samples=int(defn.samples),
                              n_runs=defn.n_runs, confidence=opts.confidence, resamples=opts.resamples, indices=indices,
-                             second_order=s2, refused=refused, warnings=warnings, statuses=counts)
+                             second_order=s2, refused=refused, warnings=warnings, statuses=counts,
+                             substituted=substituted)
 
 
 def _check_rows(table: pd.DataFrame, defn: SweepDefinition) -> pd.DataFrame:
@@ -222,5 +235,6 @@ def describe(result: SensitivityResult) -> dict[str, Any]:
     """JSON-ready summary of a result (design, statuses, refused outputs, warnings)."""
     return {"kind": result.kind, "samples": result.samples, "n_runs": result.n_runs, "inputs": list(result.inputs),
             "outputs": list(result.outputs), "analysed": list(result.analysed), "refused": result.refused,
-            "warnings": result.warnings, "statuses": result.statuses, "confidence": result.confidence,
-            "resamples": result.resamples, "max_width": MAX_WIDTH}
+            "warnings": result.warnings, "statuses": result.statuses,
+            "substituted": {o: {"runs": n, "value": v} for o, (n, v) in result.substituted.items()},
+            "confidence": result.confidence, "resamples": result.resamples, "max_width": MAX_WIDTH}

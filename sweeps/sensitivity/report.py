@@ -102,6 +102,11 @@ def markdown(result: SensitivityResult, defn: SweepDefinition) -> str:
              f"{result.n_runs} runs ({statuses}), seed {defn.seed}. A `conf` column is the half-width of the "
              "interval: the interval is value +- conf.", ""]
     lines += ["## Inputs", "", markdown_table(_inputs_table(defn)), ""]
+    if result.substituted:
+        lines += ["## Undefined values taken as a number (design.nan_as)", ""]
+        lines += [f"- `{out}`: NaN in {n} of {result.n_runs} runs that flew, taken as {v:g}"
+                  for out, (n, v) in result.substituted.items()]
+        lines.append("")
     if result.refused:
         lines += ["## Outputs not analysed", ""]
         lines += [f"- `{out}`: {why}" for out, why in result.refused.items()]
