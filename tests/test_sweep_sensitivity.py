@@ -393,8 +393,9 @@ def test_cli_rewrites_the_sensitivity_from_the_table(one_axis_run, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "sensitivity: range_m: most influential thrust.scale" in r.stdout
     assert (tmp_path / "sensitivity" / "sensitivity.md").is_file()
+    _, direct = write_sensitivity(run.out_dir, tmp_path / "direct")  # not the other test's files: order-free
     pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "sensitivity" / "indices.csv"),
-                                  pd.read_csv(run.out_dir / "sensitivity" / "indices.csv"))
+                                  pd.read_csv(direct["indices.csv"]))
 
 
 def test_a_sobol_study_extends_to_a_larger_n_by_resume(tmp_path):

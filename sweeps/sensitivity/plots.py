@@ -14,9 +14,10 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 
-def plot_sobol(df: pd.DataFrame, output: str, *, confidence: float = 0.95, ax=None, path: str | Path | None = None):
+def plot_sobol(df: pd.DataFrame, output: str, *, confidence: float = 0.95, title: str = "", ax=None,
+               path: str | Path | None = None):
     """S1 and ST of each input (rows of `df`: input, S1, S1_conf, ST, ST_conf), as horizontal bars
-    with their intervals, most important input at the top."""
+    with their intervals, most important input at the top; `title` says what the study was."""
     df = df.sort_values("ST", ascending=True, kind="stable")
     fig, ax = _axes(ax, len(df))
     y = np.arange(len(df))
@@ -27,13 +28,15 @@ def plot_sobol(df: pd.DataFrame, output: str, *, confidence: float = 0.95, ax=No
     ax.set_yticks(y, df["input"])
     ax.axvline(0.0, color="k", lw=0.8)
     ax.set_xlabel(f"Sobol index of {output} (bars: {confidence:.0%} bootstrap interval)")
+    if title:
+        ax.set_title(title, fontsize=9)
     ax.legend(loc="lower right")
     ax.grid(axis="x", alpha=0.3)
     return _finish(fig, path)
 
 
-def plot_morris(df: pd.DataFrame, output: str, unit: str = "", *, confidence: float = 0.95, ax=None,
-                path: str | Path | None = None):
+def plot_morris(df: pd.DataFrame, output: str, unit: str = "", *, confidence: float = 0.95, title: str = "",
+                ax=None, path: str | Path | None = None):
     """Morris mu* (with its interval) and sigma of each input, as horizontal bars, most
     important input at the top."""
     df = df.sort_values("mu_star", ascending=True, kind="stable")
@@ -46,6 +49,8 @@ def plot_morris(df: pd.DataFrame, output: str, unit: str = "", *, confidence: fl
     ax.set_yticks(y, df["input"])
     shown_unit = f" [{unit}]" if unit and unit != "1" else ""
     ax.set_xlabel(f"Morris screening of {output}{shown_unit} per unit-cube step (bars: {confidence:.0%} interval)")
+    if title:
+        ax.set_title(title, fontsize=9)
     ax.legend(loc="lower right")
     ax.grid(axis="x", alpha=0.3)
     return _finish(fig, path)

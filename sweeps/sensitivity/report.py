@@ -76,11 +76,12 @@ def write_sensitivity(results: pd.DataFrame | str | Path, out_dir: str | Path,
     for out in result.analysed:
         name = f"sensitivity_{out}.png"
         paths[name] = fdir / name
+        title = _figure_title(result, defn, out)
         if result.kind == "sobol":
-            fig = plot_sobol(result.table(out), out, confidence=result.confidence, path=paths[name])
+            fig = plot_sobol(result.table(out), out, confidence=result.confidence, title=title, path=paths[name])
         else:
             fig = plot_morris(result.table(out), out, SUMMARY.get(out, ("",))[0], confidence=result.confidence,
-                              path=paths[name])
+                              title=title, path=paths[name])
         plt.close(fig)
     for w in result.warnings:
         log.info("%s", w)
@@ -131,6 +132,16 @@ def markdown(result: SensitivityResult, defn: SweepDefinition) -> str:
             s2 = s2.reindex(s2["S2"].abs().sort_values(ascending=False).index).head(10)
             lines += ["Largest second-order indices:", "", markdown_table(s2, digits=3), ""]
     return "\n".join(lines)
+
+
+def _figure_title(result: SensitivityResult, defn: SweepDefinition, out: str) -> str:
+    """Which study a chart shows: the sweep, its size, and any NaN taken as a number."""
+    size = f"N = {result.samples}" if result.kind == "sobol" else f"{result.samples} trajectories"
+    title = f"sweep '{defn.name}': {size}, {result.n_runs} runs"
+    if out in result.substituted:
+        n, v = result.substituted[out]
+        title += f"; NaN in {n} runs taken as {v:g} (design.nan_as)"
+    return title
 
 
 def _inputs_table(defn: SweepDefinition) -> pd.DataFrame:
