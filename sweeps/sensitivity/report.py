@@ -140,7 +140,7 @@ def _figure_title(result: SensitivityResult, defn: SweepDefinition, out: str) ->
     title = f"sweep '{defn.name}': {size}, {result.n_runs} runs"
     if out in result.substituted:
         n, v = result.substituted[out]
-        title += f"; NaN in {n} runs taken as {v:g} (design.nan_as)"
+        title += f"\nNaN in {n} runs taken as {v:g} (design.nan_as)"
     return title
 
 
