@@ -150,6 +150,7 @@ def test_a_poorly_paired_sobol_design_is_flagged():
     import tomllib
     data = tomllib.loads(sweeps.load_sweep("sweep_sensitivity_baseline").source_text)
     data["design"] = {**data["design"], "samples": 64, "outputs": ["range_m"], "resamples": 100}
+    del data["design"]["nan_as"]  # it names an output this test does not analyse
     defn = sweeps.sweep_from_dict(data)
     res = analyze(_linear(defn), defn)
     assert res.table("range_m").set_index("input").loc["thrust.scale", "S1"] > 1.5
