@@ -59,7 +59,8 @@ from miclic.loader import (apply_overrides, parse_key, resolve_scenario_path, re
                            thrust_from_spec)
 from miclic.outputs import NUMERIC_SUMMARY_KEYS
 from miclic.thrust import ThrustCurve
-from .fields import expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown
+from .fields import (expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown,
+                     source_dir as _source_dir)
 
 TOP_KEYS = ("name", "description", "base", "set", "design", "axes", "run", "envelope")
 AXIS_KEYS = ("key", "values", "linspace", "range", "bounds", "distribution", "mean", "std")
@@ -249,7 +250,7 @@ class SweepDefinition:
     @property
     def base_dir(self) -> Path:
         """Directory that relative paths in the sweep file (base, .eng files) are resolved against."""
-        return Path(self.source_path).parent if self.source_path else Path.cwd()
+        return _source_dir(self.source_path)
 
     @property
     def n_runs(self) -> int:
@@ -361,7 +362,7 @@ def load_sweep(name_or_path: str | Path, overrides: Mapping[str, Any] | None = N
 def sweep_from_dict(data: Mapping[str, Any], *, source_path: Path | None = None, source_text: str = "",
                     overrides: Mapping[str, Any] | None = None) -> SweepDefinition:
     """Validate the parsed TOML tables of a sweep file."""
-    base_dir = Path(source_path).parent if source_path else Path.cwd()
+    base_dir = _source_dir(source_path)
     _reject_unknown(data, TOP_KEYS, "")
     name = data.get("name", Path(source_path).stem if source_path else "sweep")
     _expect(isinstance(name, str) and name, "name", name, "a non-empty string")
@@ -508,7 +509,7 @@ def _nan_as(spec: Any, outputs: tuple[str, ...]) -> tuple[tuple[str, float], ...
             "a table of output = number, e.g. { peak_arrest_force_N = 0.0 } (the value a NaN stands for)")
     for out, value in spec.items():
         _expect(out in outputs, "design.nan_as", out, f"one of design.outputs ({', '.join(outputs)})")
-        _expect(_is_num(value) and math.isfinite(value), f"design.nan_as.{out}", value, "a finite number")
+        _expect(_is_num(value), f"design.nan_as.{out}", value, "a finite number")
     return tuple((out, float(value)) for out, value in spec.items())
 
 

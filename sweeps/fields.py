@@ -4,9 +4,16 @@ ScenarioError line naming the field, the value and what is allowed."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Mapping
 
 from miclic import ScenarioError
+
+
+def source_dir(source_path: str | Path) -> Path:
+    """The folder a study file's relative paths (base scenario, .eng files) are resolved against:
+    the file's own, or the working directory for a study built in memory (no path)."""
+    return Path(source_path).parent if source_path else Path.cwd()
 
 
 def is_int(v) -> bool:

@@ -60,7 +60,8 @@ from miclic import Scenario, ScenarioError
 from miclic.loader import apply_overrides, get_value, parse_key, resolve_scenario_path, resolve_toml
 
 from ..reproduce import sensitivity as S
-from ..fields import expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown
+from ..fields import (expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown,
+                      source_dir as _source_dir)
 
 TOP_KEYS = ("name", "description", "base", "set", "variants", "parameters", "targets", "objective", "optimiser",
             "uncertainty", "run")
@@ -171,7 +172,7 @@ class CalibrationDefinition:
 
     @property
     def base_dir(self) -> Path:
-        return Path(self.source_path).parent if self.source_path else Path.cwd()
+        return _source_dir(self.source_path)
 
     @property
     def popsize(self) -> int:
@@ -235,7 +236,7 @@ def load_calibration(name_or_path: str | Path) -> CalibrationDefinition:
 def calibration_from_dict(data: Mapping[str, Any], *, source_path: Path | None = None,
                           source_text: str = "") -> CalibrationDefinition:
     """Validate the parsed tables of a calibration file."""
-    base_dir = Path(source_path).parent if source_path else Path.cwd()
+    base_dir = _source_dir(source_path)
     _reject_unknown(data, TOP_KEYS, "")
     name = data.get("name", Path(source_path).stem.removeprefix("calibrate_") if source_path else "calibration")
     _expect(isinstance(name, str) and name and "/" not in name and name.strip() == name, "name", name,

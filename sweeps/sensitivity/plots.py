@@ -25,14 +25,9 @@ def plot_sobol(df: pd.DataFrame, output: str, *, confidence: float = 0.95, title
     ax.barh(y + h / 2, df["ST"], h, xerr=df["ST_conf"], color="#1f77b4", ecolor="k", capsize=2, label="ST (total)")
     ax.barh(y - h / 2, df["S1"], h, xerr=df["S1_conf"], color="#ff7f0e", ecolor="k", capsize=2,
             label="S1 (first order)")
-    ax.set_yticks(y, df["input"])
     ax.axvline(0.0, color="k", lw=0.8)
-    ax.set_xlabel(f"Sobol index of {output} (bars: {confidence:.0%} bootstrap interval)")
-    if title:
-        ax.set_title(title, fontsize=9)
-    ax.legend(loc="lower right")
-    ax.grid(axis="x", alpha=0.3)
-    return _finish(fig, path)
+    return _finish(fig, ax, df["input"], f"Sobol index of {output} (bars: {confidence:.0%} bootstrap interval)",
+                   title, path)
 
 
 def plot_morris(df: pd.DataFrame, output: str, unit: str = "", *, confidence: float = 0.95, title: str = "",
@@ -46,14 +41,10 @@ def plot_morris(df: pd.DataFrame, output: str, unit: str = "", *, confidence: fl
     ax.barh(y + h / 2, df["mu_star"], h, xerr=df["mu_star_conf"], color="#1f77b4", ecolor="k", capsize=2,
             label="mu* (mean |elementary effect|)")
     ax.barh(y - h / 2, df["sigma"], h, color="#2ca02c", label="sigma (interactions, non-linearity)")
-    ax.set_yticks(y, df["input"])
     shown_unit = f" [{unit}]" if unit and unit != "1" else ""
-    ax.set_xlabel(f"Morris screening of {output}{shown_unit} per unit-cube step (bars: {confidence:.0%} interval)")
-    if title:
-        ax.set_title(title, fontsize=9)
-    ax.legend(loc="lower right")
-    ax.grid(axis="x", alpha=0.3)
-    return _finish(fig, path)
+    return _finish(fig, ax, df["input"],
+                   f"Morris screening of {output}{shown_unit} per unit-cube step (bars: {confidence:.0%} interval)",
+                   title, path)
 
 
 def _axes(ax, n: int):
@@ -63,7 +54,14 @@ def _axes(ax, n: int):
     return fig, ax
 
 
-def _finish(fig, path):
+def _finish(fig, ax, inputs, xlabel: str, title: str, path):
+    """The labels every chart has (inputs on y, most important at the top), then the PNG."""
+    ax.set_yticks(np.arange(len(inputs)), inputs)
+    ax.set_xlabel(xlabel)
+    if title:
+        ax.set_title(title, fontsize=9)
+    ax.legend(loc="lower right")
+    ax.grid(axis="x", alpha=0.3)
     if path is not None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=120)
