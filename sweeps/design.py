@@ -25,7 +25,6 @@ every level appears as evenly as the sample count allows.
 from __future__ import annotations
 
 import itertools
-import math
 from typing import Any, NamedTuple, Sequence
 
 import numpy as np
@@ -169,17 +168,6 @@ def validate_points(defn: SweepDefinition, table: pd.DataFrame | None = None, ch
     for start in range(0, len(table), chunk):
         build_scenarios(defn, table.iloc[start:start + chunk], base)
     return len(table)
-
-
-def sample_points(table: pd.DataFrame, k: int, seed: int = 0) -> pd.DataFrame:
-    """k points spread over the axes: a random one from each of k equal slices of the design order."""
-    n = len(table)
-    if not 1 <= k <= n:
-        raise ScenarioError(f"--crosscheck = {k!r} is invalid: must be between 1 and the {n} runs of the sweep")
-    rng = np.random.default_rng(seed)
-    edges = np.linspace(0, n, k + 1)
-    picks = [int(math.floor(lo + rng.random() * (hi - lo))) for lo, hi in zip(edges[:-1], edges[1:])]
-    return table.iloc[sorted(set(min(p, n - 1) for p in picks))]
 
 
 def _hashable(v):

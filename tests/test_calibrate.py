@@ -267,3 +267,16 @@ def test_the_shipped_files_load_and_the_fit_is_what_its_header_says(tmm):
     ev = objective.evaluate(a, np.array([values]))
     assert float(objective.distance(a, ev.objective[0])) == pytest.approx(stated, abs=5e-4)
     assert stated < 2.09  # below the reproduction's hand search
+
+
+def test_the_fitted_file_of_a_base_with_based_on_stands_alone(tmp_path):
+    # a user's base in its own folder, based on a shipped scenario; the fit is written elsewhere
+    from sweeps.calibrate.fitted_toml import write_fitted
+    (tmp_path / "mine").mkdir()
+    base = tmp_path / "mine" / "my_base.toml"
+    base.write_text('based_on = "baseline"\nname = "mine"\n[launch]\nelevation_deg = 40.0\n', encoding="utf-8")
+    (tmp_path / "fit").mkdir()
+    path = write_fitted(base, {"pullout.beta": 0.61}, tmp_path / "fit" / "fitted.toml", "mine_fitted")
+    got = miclic.load_scenario(path)
+    expect = miclic.load_scenario(base, {"pullout.beta": 0.61})
+    assert got.name == "mine_fitted" and dataclasses.replace(got, name=expect.name) == expect

@@ -58,6 +58,7 @@ import numpy as np
 import miclic
 from miclic import Scenario, ScenarioError
 from miclic.loader import apply_overrides, get_value, parse_key, resolve_scenario_path, resolve_toml
+from miclic.outputs import NUMERIC_SUMMARY_KEYS
 
 from ..reproduce import sensitivity as S
 from ..fields import (expect as _expect, is_int as _is_int, is_num as _is_num, reject_unknown as _reject_unknown,
@@ -85,8 +86,6 @@ QUANTITIES = {
     "coast_tension_N": (False, "time average of the base force from burnout to full deployment, N"),
     "early_aoa_deg": (False, "time average of |angle of attack| over 0 < t <= `window` (default 0.5 s), deg"),
 }
-#: Summary keys that are not numbers a target can fit.
-NON_NUMERIC_SUMMARY = ("status", "arrest_broken")
 
 
 @dataclass(frozen=True)
@@ -363,7 +362,6 @@ def _parameters(spec, scenario: Scenario, scenarios: Mapping[str, Scenario], fix
 def _targets(spec, variants: Mapping, scenarios: Mapping[str, Scenario]) -> tuple[Target, ...]:
     _expect(isinstance(spec, list) and len(spec) > 0, "targets", spec,
             "a non-empty array of tables ([[targets]] with variant, quantity, observed, scale)")
-    numeric = [k for k in miclic.SUMMARY_KEYS if k not in NON_NUMERIC_SUMMARY]
     out: list[Target] = []
     for k, t in enumerate(spec):
         where = f"targets[{k}]"
@@ -374,8 +372,8 @@ def _targets(spec, variants: Mapping, scenarios: Mapping[str, Scenario]) -> tupl
         _expect(variant in variants, f"{where}.variant", variant,
                 f"one of the [variants] names: {', '.join(variants)}")
         q = t.get("quantity")
-        _expect(q in numeric or q in QUANTITIES, f"{where}.quantity", q,
-                f"a numeric summary key or a derived metric ({', '.join(QUANTITIES)}); summary keys: {', '.join(numeric)}")
+        _expect(q in NUMERIC_SUMMARY_KEYS or q in QUANTITIES, f"{where}.quantity", q,
+                f"a numeric summary key or a derived metric ({', '.join(QUANTITIES)}); summary keys: {', '.join(NUMERIC_SUMMARY_KEYS)}")
         observed = t.get("observed")
         _expect(_is_num(observed), f"{where}.observed", observed, "a finite number (in the quantity's unit)")
         scale = t.get("scale")

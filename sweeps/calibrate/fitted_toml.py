@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import json
 import math
-import tomllib
 from pathlib import Path
 from typing import Any, Mapping
 
 import miclic
 from miclic import ScenarioError
-from miclic.loader import THRUST_KEYS, get_value, parse_key
+from miclic.loader import THRUST_KEYS, get_value, parse_key, resolved_data
 from miclic.scenario_toml import toml_value
 
 
@@ -62,13 +61,11 @@ def _key(k: str) -> str:
 
 
 def write_fitted(base_path: Path, overrides: Mapping[str, Any], path: Path, name: str, header: str = "") -> Path:
-    """The base TOML with `overrides` (dotted keys) set, renamed `name`, written to `path`; checked
-    by loading it back and comparing every override with the loaded scenario."""
-    base_path = Path(base_path)
-    data = tomllib.loads(base_path.read_text(encoding="utf-8"))
-    eng = data.get("thrust", {}).get("eng")
-    if isinstance(eng, str) and not Path(eng).is_absolute():  # keep a relative motor file reachable
-        data["thrust"]["eng"] = str((base_path.parent / eng).resolve())
+    """The base scenario with `overrides` (dotted keys) set, renamed `name`, written to `path`;
+    checked by loading it back and comparing every override with the loaded scenario. Its
+    based_on chain is merged and a relative .eng path made absolute, so the file stands alone
+    wherever it lies."""
+    data = resolved_data(Path(base_path))
     data["name"] = name
     for key, value in overrides.items():
         set_in(data, key, value)

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import json
 import logging
-import platform
 import shutil
 import subprocess
 import sys
@@ -37,6 +36,7 @@ import pandas as pd
 
 import miclic
 from miclic import ScenarioError
+from miclic.provenance import package_version, provenance
 
 from ..reproduce.pipeline import source_version
 from . import figures as F
@@ -197,23 +197,10 @@ def summary_markdown(res: Result, command: str = "") -> str:
     return "\n".join(lines)
 
 
-def _versions() -> dict[str, str]:
-    import importlib.metadata as md
-
-    out = {"python": platform.python_version(), "machine": f"{platform.machine()} {platform.system()}",
-           "miclic": miclic.__version__}
-    for pkg in ("cma", "numpy", "taichi", "pandas"):
-        try:
-            out[pkg] = md.version(pkg)
-        except md.PackageNotFoundError:
-            out[pkg] = "missing"
-    return out
-
-
 def _write_manifest(res: Result, command: str) -> Path:
     path = Path(res.out_dir) / "calibration.json"
     payload = {
-        "command": command or " ".join(sys.argv), "source": source_version(), "versions": _versions(),
+        "command": command or " ".join(sys.argv), "source": source_version(), "versions": {**provenance(), "cma": package_version("cma")},
         "fingerprint": res.defn.fingerprint, "definition": res.defn.to_dict(),
         "result": {"fitted": res.fitted, "objective": res.objective, "distance": res.distance,
                    "stop": res.state.stop, "generations": res.state.generation,

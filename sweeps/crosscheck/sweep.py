@@ -32,7 +32,7 @@ def pick_points(table: pd.DataFrame, k: int, seed: int = 0) -> pd.DataFrame:
     not_ok = np.flatnonzero(table["status"].to_numpy() != "ok")
     n_bad = min(len(not_ok), max(1, k // 2)) if len(not_ok) else 0
     bad = sorted(rng.choice(not_ok, size=n_bad, replace=False).tolist()) if n_bad else []
-    rest = [i for i in range(n) if i not in set(bad)]
+    rest = np.setdiff1d(np.arange(n), bad).tolist()
     edges = np.linspace(0, len(rest), k - n_bad + 1)
     good = [rest[min(int(math.floor(lo + rng.random() * (hi - lo))), len(rest) - 1)]
             for lo, hi in zip(edges[:-1], edges[1:]) if hi > lo]
@@ -42,7 +42,8 @@ def pick_points(table: pd.DataFrame, k: int, seed: int = 0) -> pd.DataFrame:
 def crosscheck_sweep(defn, table: pd.DataFrame, k: int, out_dir=None) -> int:
     """Run the Exudyn reference on k sweep points and compare every summary output with TMM's row.
 
-    Writes crosscheck_sweep.csv/.md in out_dir; returns 1 if any row fails, else 0."""
+    Writes crosscheck_sweep.csv/.md in out_dir; returns 1 if any row fails or none was compared
+    (points that run to rest are skipped: not comparable point by point), else 0."""
     from ..design import build_scenarios
 
     sub = pick_points(table, k)
@@ -50,12 +51,12 @@ def crosscheck_sweep(defn, table: pd.DataFrame, k: int, out_dir=None) -> int:
     scenarios = build_scenarios(defn, sub[cols])
     rows = []
     for (sim_id, trow), sc in zip(sub.iterrows(), scenarios):
+        if sc.integration.end == "rest":  # before the reference flies: its result would be thrown away
+            log.warning("sim %s runs to rest: not compared point by point (docs/MODEL.md 5)", sim_id)
+            continue
         log.info("sweep cross-check: sim %s (TMM status %s) with Exudyn", sim_id, trow["status"])
         ex = run_exudyn(sc, history=False)
         name = f"sim {sim_id} (" + ", ".join(f"{c}={trow[c]}" for c in cols) + ")"
-        if sc.integration.end == "rest":
-            log.warning("sim %s runs to rest: not compared point by point (docs/MODEL.md 5)", sim_id)
-            continue
         rows += compare_flight_summaries(name, trow.to_dict(), ex.summary, "exudyn", math.nan, ex.wall_time_s)
     out = pd.DataFrame(rows, columns=TABLE_COLUMNS)
     if out_dir is not None:
@@ -63,5 +64,8 @@ def crosscheck_sweep(defn, table: pd.DataFrame, k: int, out_dir=None) -> int:
         d.mkdir(parents=True, exist_ok=True)
         out.to_csv(d / "crosscheck_sweep.csv", index=False)
         (d / "crosscheck_sweep.md").write_text(to_markdown(out) + "\n", encoding="utf-8")
+    if out.empty:  # nothing compared is not a pass
+        print("sweep cross-check: no point was compared (every one runs to rest, docs/MODEL.md 5)")
+        return 1
     print(to_markdown(out))
     return 0 if bool(out.passed.all()) else 1
