@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import numpy as np
+
 #: Summary record, one per simulation: key -> (unit, meaning).
 SUMMARY: dict[str, tuple[str, str]] = {
     "status": ("", "'ok' (the end condition of integration.end was met), 't_max', or 'diverged'"),
@@ -42,6 +44,17 @@ SUMMARY: dict[str, tuple[str, str]] = {
 ENERGY_TERMS = ("energy_thrust_J", "energy_aero_rocket_J", "energy_aero_line_J", "energy_ground_J",
                 "energy_pickup_J", "energy_arrest_J", "energy_mass_loss_J")
 SUMMARY_KEYS = tuple(SUMMARY)
+
+
+def energy_residual(change, terms):
+    """`energy_residual_rel` (MODEL.md section 12): |change - sum of the terms| / sum of their
+    magnitudes, NaN where every term is 0. change: J, shape (...); terms: J, shape (..., 7)."""
+    terms = np.asarray(terms, dtype=float)
+    scale = np.abs(terms).sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(scale > 0, np.abs(np.asarray(change, dtype=float) - terms.sum(axis=-1)) / scale, np.nan)
+
+
 #: The summary keys that hold numbers (what envelopes and sensitivity studies can use).
 NUMERIC_SUMMARY_KEYS = tuple(k for k in SUMMARY_KEYS if k not in ("status", "arrest_broken"))
 

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from miclic.outputs import ENERGY_TERMS
+from miclic.outputs import ENERGY_TERMS, energy_residual
 
 from .loads import (LoadParams, RopeState, arrest_force, base_point, base_velocity, pull_force, rocket_aero,
                     rocket_ground, rocket_points, segment_aero, segment_ground, segment_output)
@@ -121,6 +121,5 @@ class Ledger:
         out = {k: float(w) for k, w in zip(ENERGY_TERMS, work)}
         change = e_end - self.e0
         out["energy_mechanical_change_J"] = change
-        scale = float(np.sum(np.abs(work)))
-        out["energy_residual_rel"] = abs(change - float(np.sum(work))) / scale if scale > 0 else math.nan
+        out["energy_residual_rel"] = float(energy_residual(change, work))
         return out

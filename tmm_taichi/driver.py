@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 import pandas as pd
 
-from miclic.outputs import BALANCE, ENERGY_TERMS, HISTORY_COLUMNS, SUMMARY_KEYS, phi_column
+from miclic.outputs import BALANCE, ENERGY_TERMS, HISTORY_COLUMNS, SUMMARY_KEYS, energy_residual, phi_column
 from miclic.scenario import Scenario
 
 from . import layout as L
@@ -119,8 +119,7 @@ def _summary(scenarios, out: np.ndarray) -> pd.DataFrame:
     # the energy ledger (docs/MODEL.md 12): the change of E against the sum of its work terms
     terms = np.stack([data[k] for k in ENERGY_TERMS], axis=1)
     data["energy_mechanical_change_J"] = out[:, L.O_E_END] - out[:, L.O_E0]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        data["energy_residual_rel"] = np.abs(data["energy_mechanical_change_J"] - terms.sum(axis=1)) / np.abs(terms).sum(axis=1)
+    data["energy_residual_rel"] = energy_residual(data["energy_mechanical_change_J"], terms)
     data["burnout_time_s"] = np.array([np.nan if sc.kind == "pinned_chain" else sc.thrust.burnout_time_s for sc in scenarios])
     # burnout quantities are NaN if the run ended before burnout (MODEL.md 11)
     data["burnout_time_s"][np.isnan(data["segments_at_burnout"])] = np.nan
