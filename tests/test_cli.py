@@ -197,11 +197,14 @@ def test_missing_gpu_is_one_clear_line(tmp_path):
 def test_help_lists_every_command_and_every_command_takes_o_and_q():
     r = subprocess.run([sys.executable, "-m", "miclic.cli", "--help"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0
-    from miclic.cli import COMMANDS, build_parser
-    for cmd in COMMANDS:
-        assert cmd in r.stdout
+    from miclic.cli import build_parser
+    # the README's commands, written out: a list taken from the code under test could lose one unseen
+    commands = ("run", "sweep", "crosscheck", "reproduce", "bench", "calibrate")
+    for cmd in commands:
+        assert re.search(rf"\b{cmd}\b", r.stdout), cmd
     sub = next(a for a in build_parser()._actions if a.dest == "command")
-    for name in COMMANDS:
+    assert set(sub.choices) == set(commands)
+    for name in commands:
         flags = {o for a in sub.choices[name]._actions for o in a.option_strings}
         assert {"-o", "--out", "-q", "--quiet"} <= flags, name
 

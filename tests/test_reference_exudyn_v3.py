@@ -228,6 +228,6 @@ def test_short_flight_ledger_closes_and_converges(short_flights):
         assert tuple(s) == SUMMARY_KEYS
         assert s["energy_pickup_J"] > 0  # beta = 0.25 < 1/2 creates energy
         assert s["energy_thrust_J"] > 0 > s["energy_aero_line_J"]
-    # measured: 3.36e-7 and 8.27e-8 (ratio 4.06)
+    # measured: 3.36e-7 and 8.27e-8 (ratio 4.06); the bound is 3x the measured 3.36e-7 (margin <= 5)
     assert r[5e-4] < 1e-6
     assert 3.0 < r[5e-4] / r[2.5e-4] < 5.0

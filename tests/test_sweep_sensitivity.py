@@ -75,8 +75,10 @@ def test_sobol_indices_of_the_ishigami_function_and_a_dummy_input(tmp_path):
     # exactly (a check against its interval would compare 0 with 0)
     assert dummy.ST == 0.0 and dummy.S1 == 0.0
     s2 = res.second_order[res.second_order.output == "range_m"].set_index(["input", "input_2"])["S2"]
-    assert s2[("pullout.beta", "line.ct")] == pytest.approx(0.2437, abs=0.1)  # the x1 x3 interaction
-    assert abs(s2[("pullout.beta", "line.cn")]) < 0.1
+    s2_conf = res.second_order[res.second_order.output == "range_m"].set_index(["input", "input_2"])["S2_conf"]
+    for pair, known in ((("pullout.beta", "line.ct"), 0.2437), (("pullout.beta", "line.cn"), 0.0)):
+        # the x1 x3 interaction, and none between x1 and x2; the same rule as S1 and ST
+        assert abs(s2[pair] - known) <= s2_conf[pair] + 0.02, (pair, s2[pair], s2_conf[pair])
     # an additive output: 2 x1 + x2 apportions 4/5 and 1/5 of its variance
     lin = res.table("peak_tension_N").set_index("input")
     assert lin.loc["pullout.beta", "S1"] == pytest.approx(0.8, abs=lin.loc["pullout.beta", "S1_conf"] + 0.02)

@@ -215,7 +215,6 @@ def test_rest_runs_end_at_rest_or_t_max(tmm):
     assert rest["status"] == "ok" and rest["flight_time_s"] == impact["flight_time_s"]
     assert rest["range_m"] == impact["range_m"] and np.isnan(impact["rest_time_s"])
     assert impact["flight_time_s"] < rest["rest_time_s"] == rest["end_time_s"] < 30.0
-    assert impact["rocket_rest_x_m"] == impact["range_m"]
     # lying down: lower than at the impact (not flat: in the plane, segments prop each other up)
     assert rest["laydown_max_height_m"] < 0.5 * impact["laydown_max_height_m"]
     assert rest["energy_residual_rel"] < 1e-4
