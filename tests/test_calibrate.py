@@ -177,7 +177,8 @@ def test_the_paper_file_is_the_reproductions_distance(tmm):
     ev = objective.evaluate(defn, np.array([shipped]))
     repro = S.run_set([S.Variant("shipped")], t_max=defn.t_max_s)
     assert float(objective.distance(defn, ev.objective[0])) == pytest.approx(repro["distance"].iloc[0], rel=1e-12)
-    assert repro["distance"].iloc[0] > 12  # the shipped values are far from the paper (12.37 in REPRODUCTION.md)
+    # the shipped values are far from the paper: 12.37 in docs/REPRODUCTION.md and docs/CALIBRATION.md
+    assert repro["distance"].iloc[0] == pytest.approx(12.37, abs=0.005)
 
 
 BAD = [
