@@ -27,7 +27,7 @@ START = {"pullout.beta": 0.3, "thrust.scale": 1.15}
 
 def _synthetic_spec() -> dict:
     """A 20 m line (15 m explosive + 5 m rope), flown 1 s in thrust cases 1 and 4; two free
-    parameters the targets see apart (beta and the thrust scale: correlation 0.7); observed values filled in by `_truth_spec`."""
+    parameters the targets see apart (beta and the thrust scale: correlation 0.74 at the fit); observed values filled in by `_truth_spec`."""
     spec = {
         "name": "synthetic", "base": "paper_2019",
         "set": {"line.sections[0].length": 15.0, "line.sections[1].length": 5.0, "outputs.phi_segments": [1, 20]},
@@ -94,7 +94,9 @@ def test_synthetic_truth_is_recovered_within_its_standard_errors(truth_spec, tmp
                  "summary.md", "history.csv", "state.pkl"):
         assert (out / name).is_file(), name
     corr = pd.read_csv(out / "correlation.csv", index_col=0).to_numpy()
-    assert np.allclose(np.diag(corr), 1.0) and np.allclose(corr, corr.T)
+    # the two parameters are told apart, but not independently: measured +0.736 at the fit (the
+    # Gauss-Newton correlation; 0.02 allows the fit point's spread within its standard errors)
+    assert corr[0, 1] == pytest.approx(0.736, abs=0.02)
     # the errors' size, checked against the objective itself: one conditional standard error
     # 1 / sqrt((J^T J)_jj) away from the fit along parameter j raises the objective by about 1
     defn = calibration_from_dict(truth_spec)
