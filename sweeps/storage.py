@@ -216,30 +216,37 @@ def read_results(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     return df, meta
 
 
-def stored_definition(out_dir: Path):
-    """The SweepDefinition a sweep directory was run with, rebuilt from its sweep.json (the sweep
-    file's text, its path for relative names, the --set values), checked against the stored
-    fingerprint: a base scenario or .eng file changed since the sweep ran is an error, as its
-    rows would no longer be what the file describes."""
+def definition_from_sweep(sweep: dict, where: str):
+    """The SweepDefinition that a stored `SweepDefinition.to_dict()` describes (sweep.json's or a
+    Parquet file's `miclic.sweep`): its sweep file's text, that file's path for relative names,
+    the --set values and the run settings it ran with. `where` names the source in errors."""
     import tomllib
 
     from .definition import sweep_from_dict
 
+    text = sweep.get("source_text")
+    if not text:
+        raise ScenarioError(f"{where} is invalid: it holds no sweep file text to rebuild the design from")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{where} is invalid: the stored sweep file does not parse ({exc})") from None
+    defn = sweep_from_dict(data, source_path=Path(sweep.get("source_path") or "sweep.toml"), source_text=text,
+                           overrides=dict(sweep.get("set") or {}))
+    # the run settings the sweep ran with (--batch-size, --arch were applied before it was stored)
+    run = sweep.get("run") or {}
+    return defn.replace(**{k: run[k] for k in ("batch_size", "arch") if run.get(k)})
+
+
+def stored_definition(out_dir: Path):
+    """The SweepDefinition a sweep directory was run with, rebuilt from its sweep.json, checked
+    against the stored fingerprint: a base scenario or .eng file changed since the sweep ran is
+    an error, as its rows would no longer be what the file describes."""
     out_dir = Path(out_dir)
     manifest = read_manifest(out_dir)
     if manifest is None:
         raise ScenarioError(f"--from-sweep = '{out_dir}' is invalid: it holds no {MANIFEST} (not a sweep output directory)")
-    sweep = manifest.get("sweep") or {}
-    source = Path(sweep.get("source_path") or "sweep.toml")
-    try:
-        data = tomllib.loads(sweep.get("source_text") or "")
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"--from-sweep = '{out_dir}' is invalid: the stored sweep file does not parse ({exc})") from None
-    defn = sweep_from_dict(data, source_path=source, source_text=sweep.get("source_text") or "",
-                           overrides=dict(sweep.get("set") or {}))
-    # the run settings the sweep ran with (--batch-size, --arch were applied before its manifest)
-    run = sweep.get("run") or {}
-    defn = defn.replace(**{k: run[k] for k in ("batch_size", "arch") if run.get(k)})
+    defn = definition_from_sweep(manifest.get("sweep") or {}, f"--from-sweep = '{out_dir}'")
     if manifest.get("fingerprint") != defn.fingerprint:
         raise ScenarioError(f"--from-sweep = '{out_dir}' is invalid: the sweep's inputs changed since it ran "
                             f"(fingerprint {manifest.get('fingerprint')}, now {defn.fingerprint}; "

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import json
 import logging
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -27,9 +26,9 @@ import pandas as pd
 from miclic import ScenarioError
 from miclic.outputs import SUMMARY
 
-from ..definition import SweepDefinition, sweep_from_dict
+from ..definition import SweepDefinition
 from ..envelope import markdown_table
-from ..storage import read_results
+from ..storage import definition_from_sweep, read_results
 from .analysis import MAX_WIDTH, SensitivityResult, analyze, describe
 from .plots import plot_morris, plot_sobol
 
@@ -37,15 +36,9 @@ log = logging.getLogger(__name__)
 
 
 def definition_from_metadata(meta: dict[str, Any]) -> SweepDefinition:
-    """The sweep definition a stored table was made with (its sweep file's text, with the --set
-    values), so that the design's points can be drawn again."""
-    sweep = meta.get("sweep") or {}
-    text = sweep.get("source_text")
-    if not text:
-        raise ScenarioError("results metadata 'miclic.sweep' is invalid: it holds no sweep file text to rebuild "
-                            "the design from")
-    path = Path(sweep["source_path"]) if sweep.get("source_path") else None
-    return sweep_from_dict(tomllib.loads(text), source_path=path, source_text=text, overrides=sweep.get("set") or {})
+    """The sweep definition a stored table was made with, so that the design's points can be
+    drawn again."""
+    return definition_from_sweep(meta.get("sweep") or {}, "results metadata 'miclic.sweep'")
 
 
 def write_sensitivity(results: pd.DataFrame | str | Path, out_dir: str | Path,
