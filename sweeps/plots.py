@@ -71,7 +71,7 @@ def limits_text(spec: EnvelopeSpec) -> str:
 def _feasible_grid(df: pd.DataFrame, spec: EnvelopeSpec, prof, grid: pd.DataFrame) -> np.ndarray:
     """1.0 where the run is feasible, 0.0 where not, on the quantity grid's cells."""
     sub = df[df[spec.by] == prof]
-    ok = feasible(df, spec).loc[sub.index].astype(float)
+    ok = feasible(sub, spec).astype(float)  # row by row: the profile's rows alone
     f = pd.DataFrame({"x": sub[spec.x], "y": sub[spec.y], "f": ok}).pivot_table(index="y", columns="x", values="f")
     return f.reindex(index=grid.index, columns=grid.columns).to_numpy(float)
 
