@@ -174,12 +174,31 @@ def test_failed_runs_are_reported_never_dropped(tmp_path):
         analyze(other, defn)
 
 
+def test_a_study_analysed_on_its_first_rows_is_the_smaller_study(tmp_path):
+    """by_samples analyses N = 256's table at 64, 128, 256: its N = 64 rows are exactly what a
+    study drawn at N = 64 analyses to, and the intervals narrow with N."""
+    from sweeps.sensitivity.by_samples import main, widest_by_samples
+    table = synthetic_table(ishigami_sweep(tmp_path, samples=256))
+    widest = widest_by_samples(table, ishigami_sweep(tmp_path, samples=256), smallest=64)
+    assert list(widest["samples"].unique()) == [64, 128, 256] and set(widest["output"]) == {"range_m", "peak_tension_N"}
+    alone = analyze(synthetic_table(ishigami_sweep(tmp_path, samples=64)), ishigami_sweep(tmp_path, samples=64))
+    at64 = widest[(widest.samples == 64) & (widest.output == "range_m")].iloc[0]
+    assert at64.widest_ST == 2 * alone.table("range_m")["ST_conf"].max() and at64.runs == 64 * (len(ISHIGAMI_AXES) + 2)
+    st = widest[widest.output == "range_m"]["widest_ST"].to_numpy()
+    assert st[0] > st[1] > st[2]
+    with pytest.raises(ScenarioError, match="smallest = 512 is invalid"):
+        widest_by_samples(table, ishigami_sweep(tmp_path, samples=256), smallest=512)
+    assert main([str(tmp_path / "nowhere")]) == 2
+
+
 def test_a_poorly_paired_sobol_design_is_flagged():
     """Few Sobol' points over many inputs pair an input's A and B columns badly (the shipped
-    study at N = 64: r = -0.74 for its 15th input, thrust.scale): an output of that input alone
-    then gets S1 near 1.7, and only the design check says so."""
+    study's 15 planar inputs at N = 64: r = -0.74 for the 15th, thrust.scale): an output of that
+    input alone then gets S1 near 1.7, and only the design check says so."""
     import tomllib
     data = tomllib.loads(sweeps.load_sweep("sweep_sensitivity_baseline").source_text)
+    data["axes"] = [a for a in data["axes"] if a["key"] not in ("environment.crosswind", "launch.azimuth_deg")]
+    assert len(data["axes"]) == 15 and data["axes"][-1]["key"] == "thrust.scale"
     data["design"] = {**data["design"], "samples": 64, "outputs": ["range_m"], "resamples": 100}
     del data["design"]["nan_as"]  # it names an output this test does not analyse
     defn = sweeps.sweep_from_dict(data)
@@ -345,10 +364,12 @@ def test_bad_design_parameters_are_one_line_errors(tmp_path, label, text, messag
 
 def test_shipped_study_is_valid():
     defn = sweeps.load_sweep("sweep_sensitivity_baseline")
-    assert defn.design == "sobol" and len(defn.axes) == 15
-    assert defn.n_runs == defn.samples * 17 and defn.samples & (defn.samples - 1) == 0
+    assert defn.design == "sobol" and len(defn.axes) == 17
+    assert defn.n_runs == defn.samples * 19 and defn.samples & (defn.samples - 1) == 0
+    assert {"environment.crosswind", "launch.azimuth_deg"} <= {a.key for a in defn.axes}
     assert defn.options.outputs == ("range_m", "laydown_far_m", "laydown_straightness", "peak_tension_powered_N",
-                                    "peak_arrest_force_N", "segments_deployed")
+                                    "peak_arrest_force_N", "segments_deployed", "laydown_offset_max_abs_m",
+                                    "impact_z_m")
     assert defn.options.nan_as == (("peak_arrest_force_N", 0.0),)
     assert sweeps.load_sweep("sensitivity_baseline").fingerprint == defn.fingerprint
 
