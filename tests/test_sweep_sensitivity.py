@@ -191,6 +191,23 @@ def test_a_study_analysed_on_its_first_rows_is_the_smaller_study(tmp_path):
     assert main([str(tmp_path / "nowhere")]) == 2
 
 
+def test_an_output_grouped_by_an_input_over_the_independent_draws(tmp_path):
+    """by_input keeps A and B of each Saltelli block (2 N draws, no input value shared between
+    two of them, as the one-at-a-time rows would share all but one) and bins them by quartile:
+    the additive output 2 x1 + x2 has the quartile means 2 x (-3, -1, 1, 3) pi / 4."""
+    from sweeps.sensitivity.by_input import binned, draws, main
+    defn = ishigami_sweep(tmp_path, samples=256)
+    table = synthetic_table(defn)
+    d = draws(table, defn)
+    assert len(d) == 2 * 256 and all(d[k].nunique() == len(d) for k, _, _ in ISHIGAMI_AXES)
+    got = binned(table, defn, "peak_tension_N", "pullout.beta")
+    assert got["runs"].tolist() == [128] * 4 and got["input_low"].is_monotonic_increasing
+    assert np.allclose(got["mean"], np.array([-3, -1, 1, 3]) * math.pi / 2, atol=0.06)
+    with pytest.raises(ScenarioError, match="input = 'thrust.scale' is invalid: must be one of pullout.beta"):
+        binned(table, defn, "peak_tension_N", "thrust.scale")
+    assert main([str(tmp_path / "nowhere"), "range_m", "pullout.beta"]) == 2
+
+
 def test_a_poorly_paired_sobol_design_is_flagged():
     """Few Sobol' points over many inputs pair an input's A and B columns badly (the shipped
     study's 15 planar inputs at N = 64: r = -0.74 for the 15th, thrust.scale): an output of that

@@ -1,0 +1,80 @@
+"""An output of a finished Sobol study grouped by one input: its mean, spread and range over equal
+shares of the input's draws, the numbers behind "what it means for a designer" in
+docs/SENSITIVITY.md.
+
+    python -m sweeps.sensitivity.by_input results/sensitivity laydown_offset_max_abs_m launch.azimuth_deg [--bins 4]
+
+Only the rows of the design's matrices A and B are used: in Saltelli's layout each base point
+has D + 2 runs, A first and B last, and these two are independent draws of the whole input
+distribution (2 N of them); the D runs between them change one input at a time and would weight
+the draws unevenly. Groups are quantile bins of the input over those draws (4 bins: its
+quartiles), so each holds about the same number of flights.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+import pandas as pd
+
+from miclic import ScenarioError
+
+from ..definition import SweepDefinition
+from ..storage import results_with_definition
+
+COLUMNS = ("input_low", "input_high", "runs", "mean", "std", "min", "max")
+
+
+def draws(table: pd.DataFrame, defn: SweepDefinition) -> pd.DataFrame:
+    """The rows of A and B of a Sobol study without second-order indices (2 N runs)."""
+    if defn.design != "sobol" or defn.options.second_order:
+        raise ScenarioError(f"design.kind = {defn.design!r} is invalid for by_input: must be 'sobol' without "
+                            "second_order (the Saltelli layout of D + 2 runs per base point)")
+    block = len(defn.axes) + 2
+    local = table["sim_id"].to_numpy() % block
+    return table[(local == 0) | (local == block - 1)]
+
+
+def binned(table: pd.DataFrame, defn: SweepDefinition, output: str, key: str, bins: int = 4) -> pd.DataFrame:
+    """`output` over `bins` quantile bins of input `key` on the study's A and B draws: the bin's
+    input range (the input's unit), its runs, and the output's mean, std, min and max (the
+    output's unit; NaNs, e.g. a lay-down of a line that never fully deployed, left out)."""
+    for name, value, allowed in (("output", output, table.columns), ("input", key, [a.key for a in defn.axes])):
+        if value not in allowed:
+            raise ScenarioError(f"{name} = {value!r} is invalid: must be one of {', '.join(map(str, allowed))}")
+    if not (isinstance(bins, int) and 1 <= bins <= 100):
+        raise ScenarioError(f"bins = {bins!r} is invalid: must be an integer between 1 and 100")
+    d = draws(table, defn)
+    x = pd.to_numeric(d[key], errors="coerce")
+    y = pd.to_numeric(d[output], errors="coerce")
+    groups = pd.qcut(x, bins, duplicates="drop")
+    rows = []
+    for interval, yb in y.groupby(groups, observed=True):
+        xb = x[groups == interval]
+        rows.append((xb.min(), xb.max(), len(yb), yb.mean(), yb.std(), yb.min(), yb.max()))
+    return pd.DataFrame(rows, columns=list(COLUMNS))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m sweeps.sensitivity.by_input", description=__doc__.split("\n\n")[0])
+    parser.add_argument("results", help="a finished Sobol sweep's directory or its results.parquet")
+    parser.add_argument("output", help="a column of the results table, e.g. laydown_offset_max_abs_m")
+    parser.add_argument("input", help="one of the study's axes, e.g. launch.azimuth_deg")
+    parser.add_argument("--bins", type=int, default=4, help="quantile bins of the input (default 4: quartiles)")
+    args = parser.parse_args(argv)
+    try:
+        table, defn = results_with_definition(args.results, None, "by_input")
+        result = binned(table, defn, args.output, args.input, args.bins)
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    with pd.option_context("display.width", 160, "display.float_format", lambda v: f"{v:.6g}"):
+        print(f"{args.output} by {args.input} ({len(draws(table, defn))} A and B draws):")
+        print(result.to_string(index=False))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
