@@ -208,6 +208,21 @@ def test_an_output_grouped_by_an_input_over_the_independent_draws(tmp_path):
     assert main([str(tmp_path / "nowhere"), "range_m", "pullout.beta"]) == 2
 
 
+def test_the_report_tabulates_every_outputs_total_indices(tmp_path):
+    """One table of ST +- conf, an input per row (the largest sum of ST first: Ishigami's x1,
+    then x2, x3, the dummy at exactly 0), an output per column, in sensitivity.md."""
+    from sweeps.sensitivity.report import markdown, total_indices
+    defn = ishigami_sweep(tmp_path, samples=256)
+    res = analyze(synthetic_table(defn), defn)
+    table = total_indices(res).set_index("input")
+    assert list(table.index) == ["pullout.beta", "line.cn", "line.ct", "rocket_aero.cd0"]
+    assert list(table.columns) == ["range_m", "peak_tension_N"]
+    x1 = res.table("range_m").set_index("input").loc["pullout.beta"]
+    assert table.at["pullout.beta", "range_m"] == f"{x1.ST:.3f} ± {x1.ST_conf:.3f}"
+    assert table.at["rocket_aero.cd0", "range_m"] == "0" and table.at["line.ct", "peak_tension_N"] == "0"
+    assert f"| pullout.beta | {table.at['pullout.beta', 'range_m']} |" in markdown(res, defn)
+
+
 def test_a_poorly_paired_sobol_design_is_flagged():
     """Few Sobol' points over many inputs pair an input's A and B columns badly (the shipped
     study's 15 planar inputs at N = 64: r = -0.74 for the 15th, thrust.scale): an output of that

@@ -102,6 +102,9 @@ def markdown(result: SensitivityResult, defn: SweepDefinition) -> str:
         lines += [f"## Intervals wider than {MAX_WIDTH:g}", ""]
         lines += [f"- {w}" for w in result.warnings]
         lines.append("")
+    if result.kind == "sobol" and len(result.analysed) > 1:
+        lines += ["## Total indices ST of every output (+- the interval's half-width)", "",
+                  markdown_table(total_indices(result)), ""]
     for out in result.analysed:
         unit = SUMMARY.get(out, ("",))[0]
         lines += [f"## {out}" + (f" [{unit}]" if unit else ""), ""]
@@ -118,6 +121,24 @@ def markdown(result: SensitivityResult, defn: SweepDefinition) -> str:
             s2 = s2.reindex(s2["S2"].abs().sort_values(ascending=False).index).head(10)
             lines += ["Largest second-order indices:", "", markdown_table(s2, digits=3), ""]
     return "\n".join(lines)
+
+
+def total_indices(result: SensitivityResult) -> pd.DataFrame:
+    """ST +- ST_conf of every analysed output (columns) per input (rows, the largest sum of ST
+    over the outputs first), as text: 'ST +- conf' to 3 decimals, a smaller ST in 2 significant figures."""
+    ix = result.indices[result.indices["output"].isin(result.analysed)]
+    st = ix.pivot(index="input", columns="output", values="ST")[list(result.analysed)]
+    conf = ix.pivot(index="input", columns="output", values="ST_conf")[list(result.analysed)]
+    order = st.sum(axis=1).sort_values(ascending=False, kind="stable").index
+
+    def cell(v: float, c: float) -> str:
+        if v == 0.0:
+            return "0"
+        return f"{v:.3f} ± {c:.3f}" if abs(v) >= 5e-4 else f"{v:.1e}"
+
+    table = pd.DataFrame({out: [cell(st.at[i, out], conf.at[i, out]) for i in order] for out in st.columns},
+                         index=order)
+    return table.rename_axis("input").reset_index()
 
 
 def _figure_title(result: SensitivityResult, defn: SweepDefinition, out: str) -> str:
