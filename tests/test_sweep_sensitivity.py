@@ -203,6 +203,8 @@ def test_an_output_grouped_by_an_input_over_the_independent_draws(tmp_path):
     got = binned(table, defn, "peak_tension_N", "pullout.beta")
     assert got["runs"].tolist() == [128] * 4 and got["input_low"].is_monotonic_increasing
     assert np.allclose(got["mean"], np.array([-3, -1, 1, 3]) * math.pi / 2, atol=0.06)
+    share = binned(table, defn, "peak_tension_N", "pullout.beta", bins=1, above=0.0)["share_above"].iloc[0]
+    assert share == (d["peak_tension_N"] > 0).mean() and 0.45 < share < 0.55  # 2 x1 + x2 > 0: half
     with pytest.raises(ScenarioError, match="input = 'thrust.scale' is invalid: must be one of pullout.beta"):
         binned(table, defn, "peak_tension_N", "thrust.scale")
     assert main([str(tmp_path / "nowhere"), "range_m", "pullout.beta"]) == 2

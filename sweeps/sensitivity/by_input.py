@@ -2,7 +2,7 @@
 shares of the input's draws, the numbers behind "what it means for a designer" in
 docs/SENSITIVITY.md.
 
-    python -m sweeps.sensitivity.by_input results/sensitivity laydown_offset_max_abs_m launch.azimuth_deg [--bins 4]
+    python -m sweeps.sensitivity.by_input results/sensitivity laydown_offset_max_abs_m launch.azimuth_deg [--bins 4] [--above 1.75]
 
 Only the rows of the design's matrices A and B are used: in Saltelli's layout each base point
 has D + 2 runs, A first and B last, and these two are independent draws of the whole input
@@ -37,10 +37,13 @@ def draws(table: pd.DataFrame, defn: SweepDefinition) -> pd.DataFrame:
     return table[(local == 0) | (local == block - 1)]
 
 
-def binned(table: pd.DataFrame, defn: SweepDefinition, output: str, key: str, bins: int = 4) -> pd.DataFrame:
+def binned(table: pd.DataFrame, defn: SweepDefinition, output: str, key: str, bins: int = 4,
+           above: float | None = None) -> pd.DataFrame:
     """`output` over `bins` quantile bins of input `key` on the study's A and B draws: the bin's
     input range (the input's unit), its runs, and the output's mean, std, min and max (the
-    output's unit; NaNs, e.g. a lay-down of a line that never fully deployed, left out)."""
+    output's unit; NaNs, e.g. a lay-down of a line that never fully deployed, left out). With
+    `above` (the output's unit), also `share_above`: the share of the bin's runs whose output
+    is larger (e.g. a lane offset over the lane limit)."""
     for name, value, allowed in (("output", output, table.columns), ("input", key, [a.key for a in defn.axes])):
         if value not in allowed:
             raise ScenarioError(f"{name} = {value!r} is invalid: must be one of {', '.join(map(str, allowed))}")
@@ -53,8 +56,9 @@ def binned(table: pd.DataFrame, defn: SweepDefinition, output: str, key: str, bi
     rows = []
     for interval, yb in y.groupby(groups, observed=True):
         xb = x[groups == interval]
-        rows.append((xb.min(), xb.max(), len(yb), yb.mean(), yb.std(), yb.min(), yb.max()))
-    return pd.DataFrame(rows, columns=list(COLUMNS))
+        rows.append((xb.min(), xb.max(), len(yb), yb.mean(), yb.std(), yb.min(), yb.max())
+                    + (() if above is None else (float((yb > above).mean()),)))
+    return pd.DataFrame(rows, columns=list(COLUMNS) + ([] if above is None else ["share_above"]))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -63,10 +67,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("output", help="a column of the results table, e.g. laydown_offset_max_abs_m")
     parser.add_argument("input", help="one of the study's axes, e.g. launch.azimuth_deg")
     parser.add_argument("--bins", type=int, default=4, help="quantile bins of the input (default 4: quartiles)")
+    parser.add_argument("--above", type=float, help="also the share of runs whose output exceeds this value")
     args = parser.parse_args(argv)
     try:
         table, defn = results_with_definition(args.results, None, "by_input")
-        result = binned(table, defn, args.output, args.input, args.bins)
+        result = binned(table, defn, args.output, args.input, args.bins, args.above)
     except ScenarioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
