@@ -18,6 +18,7 @@ matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Rectangle  # noqa: E402
 
@@ -83,8 +84,11 @@ def _feasible_grid(df: pd.DataFrame, spec: EnvelopeSpec, prof, grid: pd.DataFram
 
 
 def _hatch_cells(ax, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray, wash: bool = True) -> None:
-    """Hatch (and wash out) exactly the cells where mask is True: one rectangle per run of cells in a row."""
+    """Hatch (and wash out) exactly the cells where mask is True: one rectangle per run of cells
+    in a row, all of them in one collection per layer (a patch each costs a tenth of a second
+    per figure in matplotlib's bookkeeping)."""
     xe, ye = _edges(xs), _edges(ys)
+    boxes = []
     for j in range(mask.shape[0]):
         i = 0
         while i < mask.shape[1]:
@@ -94,11 +98,15 @@ def _hatch_cells(ax, xs: np.ndarray, ys: np.ndarray, mask: np.ndarray, wash: boo
             k = i
             while k + 1 < mask.shape[1] and mask[j, k + 1]:
                 k += 1
-            box = (xe[i], ye[j]), xe[k + 1] - xe[i], ye[j + 1] - ye[j]
-            if wash:
-                ax.add_patch(Rectangle(*box, facecolor="white", alpha=0.45, lw=0))
-            ax.add_patch(Rectangle(*box, fill=False, hatch=HATCH, edgecolor="0.25", lw=0))
+            boxes.append(((xe[i], ye[j]), xe[k + 1] - xe[i], ye[j + 1] - ye[j]))
             i = k + 1
+    if not boxes:
+        return
+    if wash:
+        ax.add_collection(PatchCollection([Rectangle(*b) for b in boxes], facecolor="white", alpha=0.45, lw=0),
+                          autolim=False)
+    ax.add_collection(PatchCollection([Rectangle(*b) for b in boxes], facecolor="none", hatch=HATCH,
+                                      edgecolor="0.25", lw=0), autolim=False)
 
 
 def _best_markers(ax, best: pd.DataFrame | None, spec: EnvelopeSpec, prof) -> None:

@@ -184,6 +184,12 @@ def test_quantity_grid_blanks_runs_that_did_not_land(stored):
     assert math.isnan(grid.loc[5.0, 60.0]) and grid.loc[7.0, 45.0] == pytest.approx(far(45, 7.0, False) + 10)
 
 
+def _hatched_area(ax) -> float:
+    """The data area the hatched rectangles of a map panel cover (the hatched collection's paths)."""
+    return sum(path.get_extents().width * path.get_extents().height
+               for c in ax.collections if c.get_hatch() for path in c.get_paths())
+
+
 def test_maps_hatch_exactly_the_infeasible_cells_and_label_every_mark(stored):
     _, out = stored
     df, _ = storage.read_results(out)
@@ -194,7 +200,7 @@ def test_maps_hatch_exactly_the_infeasible_cells_and_label_every_mark(stored):
         sub = df[df[BY] == prof]
         landed = (sub["status"] == "ok") & sub["laydown_far_m"].notna()
         expected = int((landed & ~ok.loc[sub.index]).sum())
-        hatched = sum(p.get_width() * p.get_height() for p in ax.patches if p.get_hatch()) / (5.0 * 2.0)
+        hatched = _hatched_area(ax) / (5.0 * 2.0)
         assert hatched == pytest.approx(expected), prof
         assert expected > 0
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
