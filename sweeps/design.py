@@ -76,6 +76,14 @@ def unit_sample(defn: SweepDefinition) -> np.ndarray:
                         "for a sampled design")  # the definition checks the kind: a grid never comes here
 
 
+def saltelli_block(defn: SweepDefinition) -> int:
+    """Runs per base point of a Sobol design in SALib's layout: the row of A first, one row per
+    input (two with second-order indices) with that input taken from B, the row of B last, so
+    D + 2 (2 D + 2). Rows 0 and block - 1 of each block are the independent draws A and B."""
+    d = len(defn.axes)
+    return 2 * d + 2 if defn.options.second_order else d + 2
+
+
 def unit_latin_hypercube(n: int, d: int, seed: int) -> np.ndarray:
     """n seeded Latin-hypercube points in [0, 1)^d: one point in each of n equal strata per axis."""
     from scipy.stats import qmc  # scipy.stats takes seconds to import: only for the sampled designs

@@ -200,6 +200,9 @@ def test_an_output_grouped_by_an_input_over_the_independent_draws(tmp_path):
     table = synthetic_table(defn)
     d = draws(table, defn)
     assert len(d) == 2 * 256 and all(d[k].nunique() == len(d) for k, _, _ in ISHIGAMI_AXES)
+    s2 = ishigami_sweep(tmp_path, samples=64, extra="second_order = true")  # 2 D + 2 runs a block, B still last
+    d2 = draws(synthetic_table(s2), s2)
+    assert len(d2) == 2 * 64 and all(d2[k].nunique() == len(d2) for k, _, _ in ISHIGAMI_AXES)
     got = binned(table, defn, "peak_tension_N", "pullout.beta")
     assert got["runs"].tolist() == [128] * 4 and got["input_low"].is_monotonic_increasing
     assert np.allclose(got["mean"], np.array([-3, -1, 1, 3]) * math.pi / 2, atol=0.06)

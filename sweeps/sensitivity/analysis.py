@@ -44,7 +44,7 @@ import pandas as pd
 from miclic import ScenarioError
 
 from ..definition import SENSITIVITY_DESIGNS, SweepDefinition, design_runs
-from ..design import points, salib_problem, unit_sample
+from ..design import points, salib_problem, saltelli_block, unit_sample
 
 MAX_WIDTH = 0.1  # widest acceptable full interval (2 conf) of an index
 FAILED = ("diverged", "error")  # statuses whose numbers are not a flight's result
@@ -178,8 +178,7 @@ def _check_rows(table: pd.DataFrame, defn: SweepDefinition) -> pd.DataFrame:
 
 def design_correlations(defn: SweepDefinition) -> np.ndarray:
     """Per input, the correlation of its column in the Sobol design's A and B matrices."""
-    u, d = unit_sample(defn), len(defn.axes)
-    step = 2 * d + 2 if defn.options.second_order else d + 2
+    u, d, step = unit_sample(defn), len(defn.axes), saltelli_block(defn)
     a, b = u[0::step], u[step - 1::step]
     return np.array([np.corrcoef(a[:, j], b[:, j])[0, 1] for j in range(d)])
 

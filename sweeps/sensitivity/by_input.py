@@ -5,9 +5,9 @@ docs/SENSITIVITY.md.
     python -m sweeps.sensitivity.by_input results/sensitivity laydown_offset_max_abs_m launch.azimuth_deg [--bins 4] [--above 1.75]
 
 Only the rows of the design's matrices A and B are used: in Saltelli's layout each base point
-has D + 2 runs, A first and B last, and these two are independent draws of the whole input
-distribution (2 N of them); the D runs between them change one input at a time and would weight
-the draws unevenly. Groups are quantile bins of the input over those draws (4 bins: its
+has D + 2 runs (2 D + 2 with second order), A first and B last (`sweeps.design.saltelli_block`),
+and these two are independent draws of the whole input distribution (2 N of them); the runs
+between them change one input at a time and would weight the draws unevenly. Groups are quantile bins of the input over those draws (4 bins: its
 quartiles), so each holds about the same number of flights.
 """
 
@@ -22,17 +22,18 @@ import pandas as pd
 from miclic import ScenarioError
 
 from ..definition import SweepDefinition
+from ..design import saltelli_block
 from ..storage import results_with_definition
 
 COLUMNS = ("input_low", "input_high", "runs", "mean", "std", "min", "max")
 
 
 def draws(table: pd.DataFrame, defn: SweepDefinition) -> pd.DataFrame:
-    """The rows of A and B of a Sobol study without second-order indices (2 N runs)."""
-    if defn.design != "sobol" or defn.options.second_order:
-        raise ScenarioError(f"design.kind = {defn.design!r} is invalid for by_input: must be 'sobol' without "
-                            "second_order (the Saltelli layout of D + 2 runs per base point)")
-    block = len(defn.axes) + 2
+    """The rows of A and B of a Sobol study (2 N runs)."""
+    if defn.design != "sobol":
+        raise ScenarioError(f"design.kind = {defn.design!r} is invalid for by_input: must be 'sobol' "
+                            "(its A and B rows are the independent draws)")
+    block = saltelli_block(defn)
     local = table["sim_id"].to_numpy() % block
     return table[(local == 0) | (local == block - 1)]
 
