@@ -21,7 +21,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from sweeps.envelope import best_designs  # noqa: E402
-from sweeps.report import _draw_one, envelope_spec_from_metadata  # noqa: E402
+from sweeps.report import draw_figures, envelope_spec_from_metadata, figure_jobs  # noqa: E402
 from sweeps.storage import read_results  # noqa: E402
 
 
@@ -36,14 +36,13 @@ def main() -> None:
     best = best_designs(df, spec)
     print(f"load and best designs: {time.perf_counter() - t0:.2f} s")
     with tempfile.TemporaryDirectory() as tmp:
-        jobs = [("quantity", q, Path(tmp) / f"sweep_{q}.png") for q in spec.quantities]
-        jobs += [(kind, None, Path(tmp) / f"sweep_{kind}.png") for kind in ("best_designs", "laydown", "constraints")]
+        jobs = figure_jobs(spec, Path(tmp))
         total = 0.0
         for job in jobs:
             times = []
             for _ in range(args.reps):
                 t = time.perf_counter()
-                _draw_one(job, df, spec, best)
+                draw_figures([job], df, spec, best, workers=1)
                 times.append(time.perf_counter() - t)
             total += min(times)
             print(f"{job[1] or job[0]:<28s} {min(times):.2f} s")

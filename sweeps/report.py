@@ -104,12 +104,18 @@ def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec
     if not draw:
         log.info("envelope: %d tables in %s", len(paths), out_dir)
         return paths
-    jobs = [("quantity", q, figures / f"sweep_{q}.png") for q in spec.quantities]
-    jobs += [(kind, None, figures / f"sweep_{kind}.png") for kind in ("best_designs", "laydown", "constraints")]
+    jobs = figure_jobs(spec, figures)
     draw_figures(jobs, df, spec, best, workers=workers)
     paths.update({path.name: path for _, _, path in jobs})
     log.info("envelope: %d tables and figures in %s", len(paths), out_dir)
     return paths
+
+
+def figure_jobs(spec: EnvelopeSpec, figures: Path) -> list[tuple[str, str | None, Path]]:
+    """The envelope's figures as (kind, quantity or None, PNG path) jobs: a map per quantity,
+    then the best designs, the lay-down and the constraints."""
+    jobs = [("quantity", q, figures / f"sweep_{q}.png") for q in spec.quantities]
+    return jobs + [(kind, None, figures / f"sweep_{kind}.png") for kind in ("best_designs", "laydown", "constraints")]
 
 
 def _draw_one(job, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame) -> Path:
