@@ -18,8 +18,6 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-from scipy.stats import binomtest
-
 
 class Interval(NamedTuple):
     """A proportion's estimate k / n and its Wilson interval [low, high] at `confidence`."""
@@ -40,5 +38,7 @@ def wilson_interval(k: int, n: int, confidence: float = 0.95) -> Interval:
         raise ValueError(f"k = {k!r} is invalid: must be an integer between 0 and n = {n} (the successes)")
     if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0.0 < confidence < 1.0:
         raise ValueError(f"confidence = {confidence!r} is invalid: must be a number between 0 and 1 (e.g. 0.95)")
+    from scipy.stats import binomtest  # here, not at import: scipy.stats takes 0.7 s to load, and every
+    # `miclic` command and figure worker imports this module through sweeps.definition
     ci = binomtest(k, n).proportion_ci(confidence_level=confidence, method="wilson")
     return Interval(k=k, n=n, p=k / n, low=float(ci.low), high=float(ci.high), confidence=float(confidence))
