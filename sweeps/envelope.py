@@ -125,23 +125,36 @@ def binding(group: pd.DataFrame, sat: pd.DataFrame, spec: EnvelopeSpec) -> str:
     objective than the feasible optimum ('+'-joined). If none binds alone but the unconstrained
     optimum is infeasible, the ones it violates, joined. '' when the unconstrained optimum is
     feasible; 'no_finite_objective' when no run has one."""
-    obj = pd.to_numeric(group[spec.objective], errors="coerce")
-    if obj.notna().sum() == 0:
+    obj = pd.to_numeric(group[spec.objective], errors="coerce").to_numpy(float)
+    has = ~np.isnan(obj)
+    if not has.any():
         return "no_finite_objective"
-    ok = sat.all(axis=1)
-    i_best = _best_index(obj[ok], spec.sense)
-    best = float(obj[i_best]) if i_best is not None else math.nan
-    i_free = _best_index(obj, spec.sense)
+    holds = sat[list(CONSTRAINTS)].to_numpy(bool)  # numpy, not pandas: called per group, 0.4 s of the envelope
+    ok = holds.all(axis=1)
+    i_best = _best_position(obj, has & ok, spec.sense)
+    best = obj[i_best] if i_best is not None else math.nan
+    i_free = _best_position(obj, has, spec.sense)
     if ok[i_free] or not _better(float(obj[i_free]), best, spec.sense):
         return ""
     names = []
-    for c in CONSTRAINTS:
-        i = _best_index(obj[sat.drop(columns=c).all(axis=1)], spec.sense)
+    for j, c in enumerate(CONSTRAINTS):
+        relaxed = np.delete(holds, j, axis=1).all(axis=1)
+        i = _best_position(obj, has & relaxed, spec.sense)
         if i is not None and _better(float(obj[i]), best, spec.sense):
             names.append(c)
     if not names:
-        names = [c for c in CONSTRAINTS if not sat.loc[i_free, c]]
+        names = [c for j, c in enumerate(CONSTRAINTS) if not holds[i_free, j]]
     return "+".join(names)
+
+
+def _best_position(values: np.ndarray, where: np.ndarray, sense: str) -> int | None:
+    """Position of the best of values[where] (max or min; the first of equals, as pandas' idxmax),
+    None if `where` selects nothing."""
+    candidates = np.flatnonzero(where)
+    if candidates.size == 0:
+        return None
+    v = values[candidates]
+    return int(candidates[np.argmax(v) if sense == "max" else np.argmin(v)])
 
 
 def axis_bound(value, values) -> str:
