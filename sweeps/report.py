@@ -14,7 +14,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, TypeVar
 
 import matplotlib.pyplot as plt
 import pandas as pd
@@ -27,6 +27,7 @@ from .plots import limits_text, plot_best_designs, plot_constraints, plot_laydow
 from .storage import read_results
 
 log = logging.getLogger(__name__)
+T = TypeVar("T")
 
 
 def envelope_spec_from_metadata(meta: dict[str, Any], **overrides) -> EnvelopeSpec:
@@ -70,9 +71,24 @@ def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec
     tables.mkdir(parents=True, exist_ok=True)
     if draw:
         figures.mkdir(parents=True, exist_ok=True)
-    paths: dict[str, Path] = {}
-
     best = best_designs(df, spec)
+    if not draw:
+        paths = _write_tables(df, spec, best, tables, units)
+        log.info("envelope: %d tables in %s", len(paths), out_dir)
+        return paths
+    jobs = figure_jobs(spec, figures)
+    paths = draw_figures(jobs, df, spec, best, workers=workers,
+                         meanwhile=lambda: _write_tables(df, spec, best, tables, units))
+    paths.update({path.name: path for _, _, path in jobs})
+    log.info("envelope: %d tables and figures in %s", len(paths), out_dir)
+    return paths
+
+
+def _write_tables(df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame, tables: Path,
+                  units: dict[str, str]) -> dict[str, Path]:
+    """The envelope's tables in `tables`: best designs, profile summary (CSV + Markdown) and a
+    CSV per quantity; returns them by file name."""
+    paths: dict[str, Path] = {}
     summary = profile_summary(best, spec, df)
     bx = f"best_{spec.x}"
     units = {**units, bx: units.get(spec.x, "deg" if spec.x.endswith("_deg") else "")}
@@ -101,13 +117,6 @@ def write_envelope(results: pd.DataFrame | str | Path, out_dir: str | Path, spec
         wide.columns = [str(c) for c in wide.columns]
         wide.to_csv(tables / f"{q}.csv", index=False)
         paths[f"{q}.csv"] = tables / f"{q}.csv"
-    if not draw:
-        log.info("envelope: %d tables in %s", len(paths), out_dir)
-        return paths
-    jobs = figure_jobs(spec, figures)
-    draw_figures(jobs, df, spec, best, workers=workers)
-    paths.update({path.name: path for _, _, path in jobs})
-    log.info("envelope: %d tables and figures in %s", len(paths), out_dir)
     return paths
 
 
@@ -133,31 +142,76 @@ def _draw_one(job, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame) -> 
     return path
 
 
-def _draw_many(jobs, df, spec, best) -> list[Path]:
-    return [_draw_one(job, df, spec, best) for job in jobs]
+_COUNTER = None  # a figure worker's share of the next-job counter, given to it at its start
 
 
-def draw_figures(jobs, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame, workers: int | None = None) -> None:
-    """Draw the figures side by side on the cores: `workers` processes (default: the CPU count,
-    at most one per two figures), each drawing its share in turn; 1 draws them here. The
-    processes are spawned, not forked (the sweep's process may hold a running Taichi runtime),
-    and get the table once each; the figures are the same as drawn here."""
+def _set_counter(counter) -> None:
+    global _COUNTER
+    _COUNTER = counter
+
+
+def _draw_claimed(jobs, counter, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame) -> list[int]:
+    """Draw jobs one at a time, each the next one nobody has claimed (`counter`: a shared int), until
+    none is left; the indices drawn."""
+    drawn = []
+    while True:
+        with counter.get_lock():
+            k = counter.value
+            counter.value += 1
+        if k >= len(jobs):
+            return drawn
+        _draw_one(jobs[k], df, spec, best)
+        drawn.append(k)
+
+
+def _draw_in_worker(jobs, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame) -> list[int]:
+    return _draw_claimed(jobs, _COUNTER, df, spec, best)
+
+
+def draw_figures(jobs, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame, workers: int | None = None,
+                 meanwhile: Callable[[], T] | None = None) -> T | None:
+    """Draw the figures side by side on the cores and return what `meanwhile` returns.
+
+    workers: processes drawing, this one included (default: the CPU count, at most one per two
+    figures); 1 draws them all here. The others are spawned, not forked (the sweep's process may
+    hold a running Taichi runtime), and get the table once each. This process first runs
+    `meanwhile` (the tables) while they start; then every process takes the next job nobody has
+    taken, in the list's order (the slow figures first), so they all finish at about the same
+    time whatever their start-up costs. The figures are the same as drawn here."""
     import os
     from concurrent.futures import ProcessPoolExecutor
+    from concurrent.futures.process import BrokenProcessPool
     from multiprocessing import get_context
 
     n = workers if workers is not None else min(os.cpu_count() or 1, max(1, len(jobs) // 2))
     if n <= 1 or len(jobs) <= 1:
-        _draw_many(jobs, df, spec, best)
-        return
-    from concurrent.futures.process import BrokenProcessPool
-
-    # the slow ones first, dealt round-robin, so the processes end together
-    shares = [jobs[k::n] for k in range(n)]
+        result = meanwhile() if meanwhile else None
+        for job in jobs:
+            _draw_one(job, df, spec, best)
+        return result
+    ctx = get_context("spawn")
+    counter = ctx.Value("i", 0)
     try:
-        with ProcessPoolExecutor(max_workers=n, mp_context=get_context("spawn")) as pool:
-            for future in [pool.submit(_draw_many, share, df, spec, best) for share in shares]:
+        # the counter must be inherited (initargs); the table travels with the call, written to the
+        # worker by the pool's feeder thread, so this process goes on to `meanwhile` at once (as
+        # initargs it would wait, the pipe full, until the new process has imported and read it: 1 s)
+        pool = ProcessPoolExecutor(max_workers=n - 1, mp_context=ctx, initializer=_set_counter, initargs=(counter,))
+        futures = [pool.submit(_draw_in_worker, jobs, df, spec, best) for _ in range(n - 1)]
+    except OSError as exc:
+        log.warning("drawing the figures in this process: no worker process started (%s)", exc)
+        pool, futures = None, []
+    try:
+        result = meanwhile() if meanwhile else None
+        here = set(_draw_claimed(jobs, counter, df, spec, best))
+        try:
+            for future in futures:
                 future.result()
-    except (BrokenProcessPool, OSError) as exc:  # e.g. a __main__ a new process cannot import (stdin)
-        log.warning("drawing the figures in this process: the worker processes failed (%s)", exc)
-        _draw_many(jobs, df, spec, best)
+        except (BrokenProcessPool, OSError) as exc:  # e.g. a __main__ a new process cannot import (stdin)
+            log.warning("drawing the figures in this process: the worker processes failed (%s)", exc)
+            for k, job in enumerate(jobs):
+                if k not in here:
+                    _draw_one(job, df, spec, best)
+        return result
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
