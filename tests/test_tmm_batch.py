@@ -80,3 +80,45 @@ def test_bad_batches_are_rejected_clearly(tmm):
         tmm.simulate_batch([{"rocket": 1}])
     with pytest.raises(ValueError, match="outside the batch"):
         tmm.simulate_batch([paper(1)], history=[3])
+
+
+@pytest.mark.parametrize("n, n_lanes, threads", [(64, 4, 2), (19, 4, 2), (50, 8, 3), (7, 4, 2), (9, 1, 4), (16, 4, 1)])
+def test_thread_order_deals_whole_groups_over_the_threads(n, n_lanes, threads):
+    from tmm_taichi.driver import thread_order
+    order = thread_order(n, n_lanes, threads)
+    assert sorted(order) == list(range(n))
+    full = n // n_lanes
+    packed_groups = [order[p * n_lanes:(p + 1) * n_lanes] for p in range(full)]
+    for block in packed_groups:  # neighbours stay together, in their order
+        assert block[0] % n_lanes == 0 and list(block) == list(range(block[0], block[0] + n_lanes))
+    assert list(order[full * n_lanes:]) == list(range(full * n_lanes, n))  # the partial group stays last
+    # each thread's contiguous share is every threads-th group
+    assert [b[0] // n_lanes for b in packed_groups] == [g for t in range(threads) for g in range(t, full, threads)]
+
+
+def test_a_dealt_batch_comes_back_in_the_scenarios_order(tmm, monkeypatch):
+    """The batch packed dealt over three threads gives what it gives packed as is, scenario by
+    scenario: summaries, histories, snapshots and why a run diverged."""
+    import tmm_taichi.driver as driver
+    w = tmm.runtime.lanes()
+    short = {"line.sections[0].length": 20.0, "line.sections[1].length": 10.0, "outputs.history_every": 10,
+             "outputs.phi_segments": [1, 20]}
+    scs = [paper((k % 4) + 1, **{**short, "launch.elevation_deg": 20.0 + k}) for k in range(6 * w + 2)]
+    stiff = 3 * w + 1  # in group 3, which three threads' dealing packs second
+    scs[stiff] = paper(1, **{**short, "arrest.stiffness": 1e9})
+    history = [1, stiff, 6 * w + 1]
+    assert list(driver.thread_order(len(scs), w, 3)[w:2 * w]) == list(range(3 * w, 4 * w))
+    runs = {}
+    for threads in (1, 3):
+        monkeypatch.setattr(driver, "cpu_threads", lambda t=threads: t)
+        runs[threads] = tmm.simulate_batch(scs, history=history)
+    plain, dealt = runs[1], runs[3]
+    pd.testing.assert_frame_equal(plain.summary, dealt.summary, check_exact=True)
+    assert dealt.summary["status"].iloc[stiff] == "diverged" and (dealt.summary["status"] == "diverged").sum() == 1
+    assert dealt.divergence == plain.divergence and dealt.divergence[stiff]
+    assert list(dealt.histories) == list(plain.histories) == history
+    for k in history:
+        pd.testing.assert_frame_equal(plain.histories[k], dealt.histories[k], check_exact=True)
+        assert plain.snapshots[k].keys() == dealt.snapshots[k].keys()
+        for name in plain.snapshots[k]:
+            np.testing.assert_array_equal(plain.snapshots[k][name], dealt.snapshots[k][name])

@@ -22,7 +22,7 @@ from miclic.scenario import Scenario
 from . import faults
 from . import layout as L
 from .packing import pack
-from .runtime import current_arch, get_kernel, init, lanes, note_compile, timer
+from .runtime import cpu_threads, current_arch, get_kernel, init, lanes, note_compile, timer
 
 log = logging.getLogger(__name__)
 
@@ -137,8 +137,40 @@ def simulate_batch(scenarios: Sequence[Scenario], history: bool | Sequence[int] 
                        divergence=divergence)
 
 
+def thread_order(n: int, n_lanes: int, threads: int) -> np.ndarray:
+    """The order in which a batch of n simulations is packed: groups of n_lanes neighbours (whose
+    flights are alike, so the lanes finish together) dealt out over the threads.
+
+    Taichi 1.7's CPU backend gives each of its threads one contiguous share of the groups
+    (measured, docs/TMM.md: 16 groups of long flights then 16 of short ones took 1.7x the time of
+    the same groups alternating), so a sweep's batch in grid order, whose flights lengthen along
+    the batch, kept one thread busy long after the other. Dealt out, each share is every
+    `threads`-th group, a sample of the whole batch. Whole groups only: a last, partial group
+    stays last, where the padding goes. Results do not depend on a simulation's place in the
+    batch (tests/test_tmm_batch.py), so this changes the time only."""
+    full = n // n_lanes
+    groups = [g for t in range(threads) for g in range(t, full, threads)] if threads > 1 else list(range(full))
+    order = [g * n_lanes + q for g in groups for q in range(n_lanes)]
+    return np.array(order + list(range(full * n_lanes, n)), dtype=np.int64)
+
+
 def _launch(scenarios: list[Scenario], history_of: list[int], spatial: bool, fault: int = 0) -> BatchResult:
-    """One kernel launch of the planar or the spatial model over `scenarios`."""
+    """One kernel launch of the planar or the spatial model over `scenarios`, packed in
+    `thread_order` on the CPU; the results in the scenarios' order."""
+    order = thread_order(len(scenarios), lanes(), cpu_threads() if current_arch() == "cpu" else 1)
+    if np.array_equal(order, np.arange(len(scenarios))):
+        return _launch_packed(scenarios, history_of, spatial, fault)
+    place = np.argsort(order)  # place[k]: where scenario k is packed
+    res = _launch_packed([scenarios[k] for k in order], sorted(int(place[k]) for k in history_of), spatial, fault)
+    res.summary = res.summary.iloc[place].reset_index(drop=True)
+    res.histories = {int(order[p]): h for p, h in sorted(res.histories.items(), key=lambda kv: order[kv[0]])}
+    res.snapshots = {int(order[p]): v for p, v in sorted(res.snapshots.items(), key=lambda kv: order[kv[0]])}
+    res.divergence = [res.divergence[p] for p in place]
+    return res
+
+
+def _launch_packed(scenarios: list[Scenario], history_of: list[int], spatial: bool, fault: int = 0) -> BatchResult:
+    """One kernel launch of the planar or the spatial model over `scenarios`, in this order."""
     packed = pack(scenarios, history_of, lanes(), spatial)
     packed.info_i[: packed.n_sims, L.FAULT] = fault
     kernel = get_kernel(spatial)
