@@ -286,3 +286,15 @@ def test_envelope_of_a_table_without_the_axes_is_a_clear_error(stored):
 def test_markdown_table_format():
     text = markdown_table(pd.DataFrame({"a": [1.23456, math.nan], "b": ["x", "y"]}), units={"a": "m"})
     assert text.splitlines() == ["| a [m] | b |", "|---|---|", "| 1.235 | x |", "| - | y |"]
+
+
+def test_figures_drawn_side_by_side_are_those_drawn_here(stored, tmp_path):
+    """Two processes taking figures from a shared counter draw every figure once, the same bytes
+    as one process drawing them all; the tables, written meanwhile, are the same too."""
+    _, out = stored
+    quantities = ("laydown_far_m", "peak_arrest_force_N")
+    here = sweeps.write_envelope(out / "results.parquet", tmp_path / "here", quantities=quantities, workers=1)
+    apart = sweeps.write_envelope(out / "results.parquet", tmp_path / "apart", quantities=quantities, workers=2)
+    assert sorted(here) == sorted(apart) and len([k for k in here if k.endswith(".png")]) == 5
+    for name, path in here.items():
+        assert apart[name].read_bytes() == path.read_bytes(), name
