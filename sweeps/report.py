@@ -213,5 +213,7 @@ def draw_figures(jobs, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame,
                     _draw_one(job, df, spec, best)
         return result
     finally:
+        with counter.get_lock():  # after an error here, the workers stop at their current figure
+            counter.value = max(counter.value, len(jobs))
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
