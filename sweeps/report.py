@@ -142,7 +142,7 @@ def _draw_one(job, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame) -> 
     return path
 
 
-_COUNTER = None  # a figure worker's share of the next-job counter, given to it at its start
+_COUNTER = None  # in a figure worker: the shared next-figure counter, given to it at its start
 
 
 def _set_counter(counter) -> None:
@@ -185,21 +185,21 @@ def draw_figures(jobs, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame,
 
     n = workers if workers is not None else min(os.cpu_count() or 1, max(1, len(jobs) // 2))
     if n <= 1 or len(jobs) <= 1:
-        result = meanwhile() if meanwhile else None
-        for job in jobs:
-            _draw_one(job, df, spec, best)
-        return result
+        return _draw_here(jobs, df, spec, best, meanwhile)
     ctx = get_context("spawn")
-    counter = ctx.Value("i", 0)
+    pool = None
     try:
+        counter = ctx.Value("i", 0)
         # the counter must be inherited (initargs); the table travels with the call, written to the
         # worker by the pool's feeder thread, so this process goes on to `meanwhile` at once (as
         # initargs it would wait, the pipe full, until the new process has imported and read it: 1 s)
         pool = ProcessPoolExecutor(max_workers=n - 1, mp_context=ctx, initializer=_set_counter, initargs=(counter,))
         futures = [pool.submit(_draw_in_worker, jobs, df, spec, best) for _ in range(n - 1)]
-    except OSError as exc:
+    except (OSError, ImportError) as exc:  # no process or shared memory here (a sandbox, say)
         log.warning("drawing the figures in this process: no worker process started (%s)", exc)
-        pool, futures = None, []
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+        return _draw_here(jobs, df, spec, best, meanwhile)
     try:
         result = meanwhile() if meanwhile else None
         here = set(_draw_claimed(jobs, counter, df, spec, best))
@@ -215,5 +215,12 @@ def draw_figures(jobs, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame,
     finally:
         with counter.get_lock():  # after an error here, the workers stop at their current figure
             counter.value = max(counter.value, len(jobs))
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _draw_here(jobs, df: pd.DataFrame, spec: EnvelopeSpec, best: pd.DataFrame, meanwhile: Callable[[], T] | None):
+    """`meanwhile`, then every figure, in this process; what `meanwhile` returns."""
+    result = meanwhile() if meanwhile else None
+    for job in jobs:
+        _draw_one(job, df, spec, best)
+    return result
