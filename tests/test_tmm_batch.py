@@ -82,18 +82,20 @@ def test_bad_batches_are_rejected_clearly(tmm):
         tmm.simulate_batch([paper(1)], history=[3])
 
 
-@pytest.mark.parametrize("n, n_lanes, threads", [(64, 4, 2), (19, 4, 2), (50, 8, 3), (7, 4, 2), (9, 1, 4), (16, 4, 1)])
-def test_thread_order_deals_whole_groups_over_the_threads(n, n_lanes, threads):
+@pytest.mark.parametrize("n, n_lanes, threads, groups", [
+    (64, 4, 2, [0, 2, 4, 6, 8, 10, 12, 14, 1, 3, 5, 7, 9, 11, 13, 15]),
+    (19, 4, 2, [0, 2, 1, 3]),  # and the partial group 16-18 last
+    (50, 8, 3, [0, 3, 1, 4, 2, 5]),
+    (7, 4, 2, [0]),
+    (9, 1, 4, [0, 4, 8, 1, 5, 2, 6, 3, 7]),
+    (16, 4, 1, [0, 1, 2, 3]),
+])
+def test_thread_order_deals_whole_groups_over_the_threads(n, n_lanes, threads, groups):
+    """Group g (simulations g n_lanes ... g n_lanes + n_lanes - 1) is packed at the place its
+    dealing gives: the first contiguous share of the packed groups holds groups 0, T, 2T, ..."""
     from tmm_taichi.driver import thread_order
-    order = thread_order(n, n_lanes, threads)
-    assert sorted(order) == list(range(n))
-    full = n // n_lanes
-    packed_groups = [order[p * n_lanes:(p + 1) * n_lanes] for p in range(full)]
-    for block in packed_groups:  # neighbours stay together, in their order
-        assert block[0] % n_lanes == 0 and list(block) == list(range(block[0], block[0] + n_lanes))
-    assert list(order[full * n_lanes:]) == list(range(full * n_lanes, n))  # the partial group stays last
-    # each thread's contiguous share is every threads-th group
-    assert [b[0] // n_lanes for b in packed_groups] == [g for t in range(threads) for g in range(t, full, threads)]
+    expected = [g * n_lanes + q for g in groups for q in range(n_lanes)]
+    assert thread_order(n, n_lanes, threads).tolist() == expected + list(range(len(expected), n))
 
 
 def test_a_dealt_batch_comes_back_in_the_scenarios_order(tmm, monkeypatch):

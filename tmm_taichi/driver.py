@@ -113,13 +113,16 @@ def simulate_batch(scenarios: Sequence[Scenario], history: bool | Sequence[int] 
             raise ValueError(f"model = 'planar' is invalid for scenarios {bad}: they have cross-range input "
                              "(a cross-wind, a launch azimuth or a turning chain); use model = 'auto' or 'spatial'")
     in_space = [model == "spatial" or (model == "auto" and sc.cross_range) for sc in scenarios]
-    parts = []
+    threads = cpu_threads() if current_arch() == "cpu" else 1
+    parts = []  # (the scenarios' indices in the order one launch packs them, its result)
     for spatial in (False, True):
         idx = [k for k, sp in enumerate(in_space) if sp == spatial]
         if idx:
-            parts.append((idx, _launch([scenarios[k] for k in idx], [idx.index(k) for k in history_of if k in idx],
+            idx = [idx[p] for p in thread_order(len(idx), lanes(), threads)]
+            where = {k: p for p, k in enumerate(idx)}
+            parts.append((idx, _launch([scenarios[k] for k in idx], [where[k] for k in history_of if k in where],
                                        spatial, fault)))
-    if len(parts) == 1:
+    if len(parts) == 1 and parts[0][0] == list(range(len(scenarios))):
         return parts[0][1]
     order = np.argsort(np.concatenate([idx for idx, _ in parts]), kind="stable")
     summary = pd.concat([res.summary for _, res in parts], ignore_index=True).iloc[order].reset_index(drop=True)
@@ -142,34 +145,19 @@ def thread_order(n: int, n_lanes: int, threads: int) -> np.ndarray:
     flights are alike, so the lanes finish together) dealt out over the threads.
 
     Taichi 1.7's CPU backend gives each of its threads one contiguous share of the groups
-    (measured, docs/TMM.md: 16 groups of long flights then 16 of short ones took 1.7x the time of
-    the same groups alternating), so a sweep's batch in grid order, whose flights lengthen along
-    the batch, kept one thread busy long after the other. Dealt out, each share is every
+    (measured, docs/TMM.md: 16 groups of long flights then 16 of short ones took 2.6-3.6 s, the
+    same groups alternating 1.6-2.9 s), so a sweep's batch in grid order, whose flights lengthen
+    along the batch, kept one thread busy long after the other. Dealt out, each share is every
     `threads`-th group, a sample of the whole batch. Whole groups only: a last, partial group
     stays last, where the padding goes. Results do not depend on a simulation's place in the
     batch (tests/test_tmm_batch.py), so this changes the time only."""
     full = n // n_lanes
-    groups = [g for t in range(threads) for g in range(t, full, threads)] if threads > 1 else list(range(full))
+    groups = [g for t in range(threads) for g in range(t, full, threads)]
     order = [g * n_lanes + q for g in groups for q in range(n_lanes)]
     return np.array(order + list(range(full * n_lanes, n)), dtype=np.int64)
 
 
 def _launch(scenarios: list[Scenario], history_of: list[int], spatial: bool, fault: int = 0) -> BatchResult:
-    """One kernel launch of the planar or the spatial model over `scenarios`, packed in
-    `thread_order` on the CPU; the results in the scenarios' order."""
-    order = thread_order(len(scenarios), lanes(), cpu_threads() if current_arch() == "cpu" else 1)
-    if np.array_equal(order, np.arange(len(scenarios))):
-        return _launch_packed(scenarios, history_of, spatial, fault)
-    place = np.argsort(order)  # place[k]: where scenario k is packed
-    res = _launch_packed([scenarios[k] for k in order], sorted(int(place[k]) for k in history_of), spatial, fault)
-    res.summary = res.summary.iloc[place].reset_index(drop=True)
-    res.histories = {int(order[p]): h for p, h in sorted(res.histories.items(), key=lambda kv: order[kv[0]])}
-    res.snapshots = {int(order[p]): v for p, v in sorted(res.snapshots.items(), key=lambda kv: order[kv[0]])}
-    res.divergence = [res.divergence[p] for p in place]
-    return res
-
-
-def _launch_packed(scenarios: list[Scenario], history_of: list[int], spatial: bool, fault: int = 0) -> BatchResult:
     """One kernel launch of the planar or the spatial model over `scenarios`, in this order."""
     packed = pack(scenarios, history_of, lanes(), spatial)
     packed.info_i[: packed.n_sims, L.FAULT] = fault
