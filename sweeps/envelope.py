@@ -103,11 +103,10 @@ def quantity_grid(df: pd.DataFrame, quantity: str, spec: EnvelopeSpec, profile) 
 
 
 def _best_index(values: pd.Series, sense: str):
-    """Index of the best finite value (max or min), None if there is none."""
-    v = pd.to_numeric(values, errors="coerce").dropna()
-    if v.empty:
-        return None
-    return v.idxmax() if sense == "max" else v.idxmin()
+    """Index label of the best value that is not NaN (max or min), None if there is none."""
+    v = pd.to_numeric(values, errors="coerce").to_numpy(float)
+    p = _best_position(v, ~np.isnan(v), sense)
+    return None if p is None else values.index[p]
 
 
 def _better(a: float, b: float, sense: str) -> bool:
