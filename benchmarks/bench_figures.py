@@ -4,8 +4,9 @@
     python benchmarks/bench_figures.py runs/default/results.parquet [--reps 2]
 
 Prints the load time, then each figure's time (the best of --reps draws), then their sum; the
-sweep itself draws them side by side in worker processes (sweeps.report.draw_figures), so its
-wall time is about this sum over the workers plus their start-up. Say which processor gave the
+sweep itself draws them side by side, in its own process and one spawned worker per further core
+(sweeps.report.draw_figures), so its wall time is about this sum over the cores plus a worker's
+start-up (about 1 s of imports). Say which processor gave the
 numbers (`grep -o 'avx512f\\|avx2' /proc/cpuinfo`).
 """
 

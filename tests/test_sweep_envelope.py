@@ -289,8 +289,9 @@ def test_markdown_table_format():
 
 
 def test_figures_drawn_side_by_side_are_those_drawn_here(stored, tmp_path):
-    """Two processes taking figures from a shared counter draw every figure once, the same bytes
-    as one process drawing them all; the tables, written meanwhile, are the same too."""
+    """Two processes taking figures from a shared counter draw every figure (it fails when the
+    counter skips one), the same bytes as one process drawing them all; the tables, written
+    meanwhile, are the same too."""
     _, out = stored
     quantities = ("laydown_far_m", "peak_arrest_force_N")
     here = sweeps.write_envelope(out / "results.parquet", tmp_path / "here", quantities=quantities, workers=1)

@@ -8,8 +8,9 @@ quantile at (1 + confidence) / 2. Solving that quadratic in p gives the closed f
     half   = z / (1 + z^2 / n) * sqrt(p_hat (1 - p_hat) / n + z^2 / (4 n^2)),   p_hat = k / n.
 
 SciPy computes it (`scipy.stats.binomtest(k, n).proportion_ci(method="wilson")`); this module
-only checks the counts and keeps the estimate with it. Unlike the Wald interval p_hat +- z sqrt(p_hat (1 - p_hat) / n) it stays inside [0, 1] and has
-a non-zero width at k = 0 or k = n, and its coverage stays near the nominal level down to small n
+only checks the counts and keeps the estimate with it. Unlike the Wald interval
+p_hat +- z sqrt(p_hat (1 - p_hat) / n) it stays inside [0, 1] and has a non-zero width at k = 0
+or k = n, and its coverage stays near the nominal level down to small n
 (Brown, Cai and DasGupta 2001, "Interval estimation for a binomial proportion", Statistical
 Science 16(2)). Example: n = 100, k = 50 gives (0.4038, 0.5962) at 95 %.
 """
