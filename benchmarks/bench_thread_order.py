@@ -7,7 +7,8 @@ Two measurements, in one process, alternating, printed as JSON lines (seconds of
    group as it came free the two would cost the same; Taichi 1.7 gives each thread half.
 2. Three batches of the default sweep (sim_ids 0-499, 1000-1499, 2500-2787) packed as given
    against packed by `tmm_taichi.driver.thread_order` (groups dealt out over the threads), with
-   the check that their summaries are identical.
+   the check that their summaries are identical; then what the flights' end times predict for
+   dealing, and for threads that take the next group as they come free (`predicted_ratios`).
 
     python benchmarks/bench_thread_order.py [--reps 2]
 
@@ -33,6 +34,23 @@ DEALT = driver.thread_order
 
 def as_given(n: int, n_lanes: int, threads: int) -> np.ndarray:
     return np.arange(n)
+
+
+def predicted_ratios(ends: list[np.ndarray], lanes: int, threads: int = 2) -> dict[str, float]:
+    """What the flights' end times (s) predict, taking a group's cost as its longest flight: the
+    kernel time dealt, and with threads taking the next group as they come free, each over the
+    time packed as given (the longer of the contiguous shares), summed over the batches."""
+    given = dealt = dynamic = 0.0
+    for end in ends:
+        cost = np.array([end[g:g + lanes].max() for g in range(0, len(end), lanes)])
+        share = -(-len(cost) // threads)
+        given += max(cost[t * share:(t + 1) * share].sum() for t in range(threads))
+        dealt += max(cost[t::threads].sum() for t in range(threads))
+        free = np.zeros(threads)
+        for c in cost:
+            free[np.argmin(free)] += c
+        dynamic += free.max()
+    return {"dealt_over_given": round(dealt / given, 3), "next_free_over_given": round(dynamic / given, 3)}
 
 
 def run(scenarios, order) -> tmm_taichi.BatchResult:
@@ -68,6 +86,11 @@ def main() -> None:
                               "kernel_s": round(sum(r.wall_s for r in results), 2)}), flush=True)
         pd.testing.assert_frame_equal(summaries["as given"], summaries["dealt"], check_exact=True)
     print(json.dumps({"summaries_identical": True}))
+    ends, start = [], 0
+    for scs in sweep:
+        ends.append(summaries["dealt"]["end_time_s"].to_numpy()[start:start + len(scs)])
+        start += len(scs)
+    print(json.dumps({"predicted_from_end_times": predicted_ratios(ends, lanes, tmm_taichi.runtime.cpu_threads())}))
 
 
 if __name__ == "__main__":
