@@ -150,3 +150,20 @@ def test_dask_local_cluster_equals_in_process_and_survives_a_killed_worker(sweep
         assert run.table["sim_id"].tolist() == list(range(N_RUNS))
         pd.testing.assert_frame_equal(run.table, local_run.table)
         assert len(storage.existing_parts(tmp_path / "dask-kill")) == 12
+
+
+def test_step_check_report_says_which_differences_are_not_pointwise():
+    """The step check's printout notes the rest phase's outputs (ensemble numbers) and those the
+    line's slack whip sets (slow to converge), and nothing else."""
+    from sweeps import step_check
+
+    def out(converged=True):
+        return {"max_abs": 0.5, "max_rel": 0.01, "sim_id": 3, "unit": "m", "converged": converged}
+
+    text = step_check.format_report({"points": 1, "sim_ids": [3], "step_factor": 4, "statuses": {"ok": 1},
+                                     "outputs": {"range_m": out(), "laydown_near_m": out(),
+                                                 "rocket_rest_x_m": out(converged=False)}})
+    lines = {line.split(":")[0].strip(): line for line in text.splitlines()[1:]}
+    assert "(" not in lines["range_m"].split("relative")[1]
+    assert "slack whip" in lines["laydown_near_m"]
+    assert "rest phase" in lines["rocket_rest_x_m"] and "slack whip" not in lines["rocket_rest_x_m"]
