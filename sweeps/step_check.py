@@ -28,10 +28,13 @@ DEFAULT_POINTS = 8
 STEP_FACTOR = 4  # the check's step is dt / STEP_FACTOR
 #: Outputs of the rest phase: ensemble numbers, not converged in dt (MODEL.md 5).
 REST_PHASE = ("rest_time_s", "rocket_rest_x_m")
-#: Outputs set by the explosive section's rear end, still in the air at the impact in the line's
-#: slack whip: they converge in dt slowly, and on steep launches not at all down to 1.25e-4 s
-#: (docs/MODEL_NOTES.md, "The near end of the lay-down"), so their differences are noted as such.
-SLACK_WHIP = ("laydown_near_m", "laydown_straightness", "laydown_max_height_m")
+#: Outputs the line's slack whip moves: the explosive section's rear end, still in the air at the
+#: impact, sets the first three, and its landing the ground's work and with it the mechanical
+#: energy's change. They converge in dt slowly, and on steep launches not at all down to
+#: 1.25e-4 s (docs/MODEL_NOTES.md, "The near end of the lay-down"), so their differences are
+#: noted as such.
+SLACK_WHIP = ("laydown_near_m", "laydown_straightness", "laydown_max_height_m", "energy_ground_J",
+              "energy_mechanical_change_J")
 #: The outputs printed first: what a designer reads off a sweep.
 HEADLINE = ("range_m", "impact_z_m", "laydown_far_m", "laydown_near_m", "laydown_offset_max_abs_m",
             "peak_tension_powered_N", "peak_arrest_force_N", "full_deployment_time_s", "energy_residual_rel")
@@ -112,7 +115,7 @@ def format_report(result: dict[str, Any], limit: int = 6) -> str:
         if not o["converged"]:
             note = "  (rest phase: not converged pointwise, an ensemble number)"
         elif key in SLACK_WHIP:
-            note = "  (the line's rear end in its slack whip: slow to converge in dt, docs/MODEL_NOTES.md)"
+            note = "  (moved by the line's slack whip at the impact: slow to converge in dt, docs/MODEL_NOTES.md)"
         lines.append(f"  {key}: {o['max_abs']:.3g}{unit} ({o['max_rel']:.2g} relative, sim {o['sim_id']}){note}")
     if set(result["statuses"]) != {"ok"}:
         lines.append(f"  statuses at the finer step: {result['statuses']}")
