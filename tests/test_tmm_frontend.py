@@ -30,7 +30,7 @@ def _checked_kernel():
 
 def _compare_with_taichi(monkeypatch, key=None):
     """Compile a kernel with every excerpt the memo gives compared with Taichi's own: (calls,
-    mismatches)."""
+    distinct excerpts remembered, mismatches)."""
     from taichi.lang.ast.ast_transformer_utils import ASTTransformerContext
 
     assert frontend.install(), "this Taichi lacks the functions frontend.py wraps"
@@ -50,9 +50,10 @@ def _compare_with_taichi(monkeypatch, key=None):
     monkeypatch.setattr(ASTTransformerContext, "get_pos_info", checked)
     try:
         assert _checked_kernel()(1.5) == _plain(1.5)
+        distinct = len(frontend._installed["pos_memo"])
     finally:
         frontend._installed["pos_memo"].clear()
-    return seen["calls"], seen["wrong"]
+    return seen["calls"], distinct, seen["wrong"]
 
 
 def _plain(x):
@@ -67,8 +68,8 @@ def _plain(x):
 
 
 def test_memo_gives_taichis_own_excerpts(tmm, monkeypatch):
-    calls, wrong = _compare_with_taichi(monkeypatch)
-    assert calls > 50
+    calls, distinct, wrong = _compare_with_taichi(monkeypatch)
+    assert calls > 50 and distinct < calls  # the inlined copies of _twice are answered from the memo
     assert wrong == 0
 
 
@@ -78,16 +79,22 @@ def test_a_key_without_the_line_is_caught(tmm, monkeypatch):
     def no_lines(ctx, node):
         return (ctx.file, ctx.func.func.__name__, type(node).__name__)
 
-    calls, wrong = _compare_with_taichi(monkeypatch, key=no_lines)
+    _, _, wrong = _compare_with_taichi(monkeypatch, key=no_lines)
     assert wrong > 0
 
 
 def test_source_lookup_is_remembered_per_function(tmm):
     from taichi.lang import kernel_impl
 
+    def looked_up():  # a function nobody has looked up yet in this process
+        return None
+
     assert frontend.install()
-    lines, start = kernel_impl.getsourcelines(_plain)
-    again, start_again = kernel_impl.getsourcelines(_plain)
+    before = frontend.memo_sizes()["source"]
+    lines, start = kernel_impl.getsourcelines(looked_up)
+    assert frontend.memo_sizes()["source"] == before + 1  # remembered ...
+    again, start_again = kernel_impl.getsourcelines(looked_up)
+    assert frontend.memo_sizes()["source"] == before + 1  # ... and answered from the memo
     assert (again, start_again) == (lines, start)
     assert again is not lines  # a copy: Taichi may not change the remembered lines
-    assert lines[0].startswith("def _plain(x):")
+    assert lines[0].strip() == "def looked_up():  # a function nobody has looked up yet in this process"

@@ -1,5 +1,6 @@
 """Memos for Taichi's Python front end, which re-reads the same source for every call of a
-@ti.func: the first kernel launch of a process spent 2.6 s, most of it in Python, before this.
+@ti.func: the first kernel launch of a process took 2.5 s (planar kernel), most of it in
+Python, before this.
 
 Taichi 1.7 inlines each ti.func at every call site and unrolls the lanes' static loops, so it
 transforms about 31000 AST nodes to compile the planar kernel, only 8600 of them distinct. For
@@ -52,7 +53,7 @@ def install() -> bool:
         return False
 
     pos_memo: dict = {}
-    source_memo: dict = {}
+    source_memo: dict = {}  # (which lookup, the function's code object) -> its answer
 
     def get_pos_info(self, node):
         key = pos_info_key(self, node)
@@ -61,24 +62,27 @@ def install() -> bool:
             text = pos_memo[key] = original_pos_info(self, node)
         return text
 
-    def by_code(original, tag):
-        # the function's code object names its source (file, first line) for the process's life
+    def remembered(original, name):
+        # a function's code object stands for its source (file, first line) for the process's life
         def lookup(func):
             code = getattr(func, "__code__", None)
             if code is None:
                 return original(func)
-            key = (tag, code)
-            if key not in source_memo:
-                source_memo[key] = original(func)
-            value = source_memo[key]
-            return (list(value[0]), value[1]) if tag == "lines" else value
+            if (name, code) not in source_memo:
+                source_memo[name, code] = original(func)
+            return source_memo[name, code]
         return lookup
 
+    lines = remembered(original_lines, "lines")
+
+    def source_lines(func):
+        text, start = lines(func)
+        return list(text), start  # a list of its own, so Taichi cannot change what is remembered
+
     ASTTransformerContext.get_pos_info = get_pos_info
-    kernel_impl.getsourcelines = by_code(original_lines, "lines")
-    kernel_impl.getsourcefile = by_code(original_file, "file")
-    _installed.update(pos_info=original_pos_info, lines=original_lines, file=original_file,
-                      pos_memo=pos_memo, source_memo=source_memo)
+    kernel_impl.getsourcelines = source_lines
+    kernel_impl.getsourcefile = remembered(original_file, "file")
+    _installed.update(pos_info=original_pos_info, pos_memo=pos_memo, source_memo=source_memo)
     return True
 
 

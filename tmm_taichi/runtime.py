@@ -96,7 +96,7 @@ def init(arch: str = "cpu", *, cpu_threads: int | None = None, offline_cache: bo
                   offline_cache=offline_cache)  # log level from TI_LOG_LEVEL (set to warn in __init__)
     if cpu_threads:
         kwargs["cpu_max_num_threads"] = cpu_threads
-    frontend.install()  # the first launch's Python front end, 0.5 s sooner (frontend.py)
+    frontend.install()  # the first launch's Python front end, 0.6-1.3 s sooner (frontend.py)
     with contextlib.redirect_stdout(io.StringIO()):  # ti.init prints "[Taichi] Starting on arch=..."
         ti.init(**kwargs)
     got = "cuda" if ti.lang.impl.current_cfg().arch == ti.cuda else "cpu"
