@@ -55,7 +55,8 @@ def step_check(defn: SweepDefinition, table: pd.DataFrame, k: int = DEFAULT_POIN
     """Fly k of the sweep's points at a quarter of their step and compare with their rows.
 
     Returns {"points", "sim_ids", "step_factor", "outputs": {key: {"max_abs", "max_rel", "sim_id",
-    "unit", "converged"}}, "statuses"} (JSON-ready)."""
+    "unit", "converged", "note"}}, "statuses"} (JSON-ready; `note`: how to read that difference,
+    see `reading`)."""
     from .design import build_scenarios, points
     from .runner import tmm_solver
 
@@ -83,9 +84,19 @@ def step_check(defn: SweepDefinition, table: pd.DataFrame, k: int = DEFAULT_POIN
         j = int(np.argmax(np.where(both, diff, -1.0)))
         outputs[key] = {"max_abs": float(np.max(diff[both])), "max_rel": float(np.max(rel[both])),
                         "sim_id": ids[j], "unit": SUMMARY[key][0],
-                        "converged": not (rest and key in REST_PHASE)}
+                        "converged": not (rest and key in REST_PHASE), "note": reading(key, rest)}
     statuses = {str(s): int(n) for s, n in summary["status"].value_counts().items()}
     return {"points": len(ids), "sim_ids": ids, "step_factor": STEP_FACTOR, "outputs": outputs, "statuses": statuses}
+
+
+def reading(key: str, rest: bool) -> str:
+    """How to read an output's difference between the two steps: '' for a step error like any
+    other, else what makes it no such error (the rest phase's ensemble numbers, the slack whip)."""
+    if rest and key in REST_PHASE:
+        return "rest phase: not converged pointwise, an ensemble number"
+    if key in SLACK_WHIP:
+        return "moved by the line's slack whip at the impact: slow to converge in dt, docs/MODEL_NOTES.md"
+    return ""
 
 
 def record(out_dir: str | Path, result: dict[str, Any]) -> Path:
@@ -111,11 +122,7 @@ def format_report(result: dict[str, Any], limit: int = 6) -> str:
     for key in shown + others:
         o = outs[key]
         unit = f" {o['unit']}" if o["unit"] not in ("", "1") else ""
-        note = ""
-        if not o["converged"]:
-            note = "  (rest phase: not converged pointwise, an ensemble number)"
-        elif key in SLACK_WHIP:
-            note = "  (moved by the line's slack whip at the impact: slow to converge in dt, docs/MODEL_NOTES.md)"
+        note = f"  ({o['note']})" if o.get("note") else ""
         lines.append(f"  {key}: {o['max_abs']:.3g}{unit} ({o['max_rel']:.2g} relative, sim {o['sim_id']}){note}")
     if set(result["statuses"]) != {"ok"}:
         lines.append(f"  statuses at the finer step: {result['statuses']}")

@@ -152,18 +152,23 @@ def test_dask_local_cluster_equals_in_process_and_survives_a_killed_worker(sweep
         assert len(storage.existing_parts(tmp_path / "dask-kill")) == 12
 
 
-def test_step_check_report_says_which_differences_are_not_pointwise():
-    """The step check's printout notes the rest phase's outputs (ensemble numbers) and those the
-    line's slack whip sets (slow to converge), and nothing else."""
+def test_step_check_says_which_differences_are_not_a_step_error():
+    """The rest phase's outputs (ensemble numbers, with end = rest) and those the line's slack whip
+    moves (slow to converge) carry a note, in sweep.json and in the printout; other outputs none."""
     from sweeps import step_check
 
-    def out(converged=True):
-        return {"max_abs": 0.5, "max_rel": 0.01, "sim_id": 3, "unit": "m", "converged": converged}
+    assert step_check.reading("range_m", rest=False) == step_check.reading("range_m", rest=True) == ""
+    assert "slack whip" in step_check.reading("laydown_near_m", rest=False)
+    assert "rest phase" in step_check.reading("rocket_rest_x_m", rest=True)
+    assert step_check.reading("rocket_rest_x_m", rest=False) == ""  # ended at the impact: a plain output
+
+    def out(key):
+        return {"max_abs": 0.5, "max_rel": 0.01, "sim_id": 3, "unit": "m", "converged": True,
+                "note": step_check.reading(key, rest=False)}
 
     text = step_check.format_report({"points": 1, "sim_ids": [3], "step_factor": 4, "statuses": {"ok": 1},
-                                     "outputs": {"range_m": out(), "laydown_near_m": out(),
-                                                 "rocket_rest_x_m": out(converged=False)}})
+                                     "outputs": {k: out(k) for k in ("range_m", "laydown_near_m")}})
     lines = {line.split(":")[0].strip(): line for line in text.splitlines()[1:]}
-    assert "(" not in lines["range_m"].split("relative")[1]
-    assert "slack whip" in lines["laydown_near_m"]
-    assert "rest phase" in lines["rocket_rest_x_m"] and "slack whip" not in lines["rocket_rest_x_m"]
+    assert lines["range_m"].endswith("sim 3)")
+    assert lines["laydown_near_m"].endswith("(moved by the line's slack whip at the impact: slow to converge in dt, "
+                                            "docs/MODEL_NOTES.md)")

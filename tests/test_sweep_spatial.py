@@ -127,6 +127,7 @@ def test_a_sweep_measures_its_own_step_error(grid):
     assert 0 < out["range_m"]["max_abs"] < 1e-2 and out["range_m"]["unit"] == "m"
     assert 0 < out["impact_z_m"]["max_abs"] < 1e-3
     assert out["energy_residual_rel"]["max_abs"] > 0  # the fine step's residual is smaller: a real re-run
+    assert out["range_m"]["note"] == "" and "slack whip" in out["laydown_near_m"]["note"]
     path = step_check.record(run.out_dir, res)
     assert json.loads(path.read_text())["step_check"]["sim_ids"] == [0, 4, 7]
     text = step_check.format_report(res)
