@@ -26,24 +26,17 @@ RELATIVE = ("range_m", "flight_time_s", "peak_tension_N", "peak_tension_powered_
 METRES = ("laydown_far_m", "laydown_near_m")
 
 
-def _value(text: str):
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError:
-        return text
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--dts", default="2e-3,1e-3,5e-4,2.5e-4,1.25e-4", help="steps, s, the finest last")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a scenario override")
     parser.add_argument("--peaks", action="store_true", help="print every design's peak tension and its time")
     args = parser.parse_args()
-    from miclic.loader import load_scenario
+    from miclic.loader import load_scenario, parse_assignments
     import tmm_taichi
 
     dts = [float(x) for x in args.dts.split(",")]
-    extra = {k: _value(v) for k, v in (s.split("=", 1) for s in args.set)}
+    extra = parse_assignments(args.set)  # as `miclic run --set` reads them
     tmm_taichi.init(arch="cpu")
     scenarios = [load_scenario("baseline", {"thrust.case": case, "launch.elevation_deg": el,
                                             "line.sections[0].linear_mass": lm, "integration.dt": dt, **extra})
