@@ -7,8 +7,9 @@ docs/SENSITIVITY.md.
 Only the rows of the design's matrices A and B are used: in Saltelli's layout each base point
 has D + 2 runs (2 D + 2 with second order), A first and B last (`sweeps.design.saltelli_block`),
 and these two are independent draws of the whole input distribution (2 N of them); the runs
-between them change one input at a time and would weight the draws unevenly. Groups are quantile bins of the input over those draws (4 bins: its
-quartiles), so each holds about the same number of flights.
+between them change one input at a time and would weight the draws unevenly. Groups are
+quantile bins of the input over those draws (4 bins: its quartiles), so each holds about the
+same number of flights.
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     with pd.option_context("display.width", 160, "display.float_format", lambda v: f"{v:.6g}"):
-        print(f"{args.output} by {args.input} ({len(draws(table, defn))} A and B draws):")
+        print(f"{args.output} by {args.input} ({int(result['runs'].sum())} A and B draws):")
         print(result.to_string(index=False))
     return 0
 
