@@ -82,6 +82,11 @@ class Driver:
         self.prev = None  # (t, system state) of the last accepted state
         self.prev_xv = None  # (X, V) of the last accepted state
         self.quiet_at = math.nan  # s: a step end at which no event is checked (one located at the end)
+        # (name, t) of the last located rope event: the step that starts there does not look for it again.
+        # Three secant iterations leave its function within about 1e-6 of its change over the step, not always
+        # within _EPS_EVENT (a peak's ds/dt of 1e-7 m/s, measured on baseline_case1_crosswind at 4.2448 s): that
+        # start, read as before the event, found it again at the same state, for ever
+        self.taken = (None, math.nan)
         self.solver = exu.MainSolverImplicitSecondOrder()
         self.n_steps = 0
         self.n_solves = 0
@@ -369,6 +374,9 @@ class Driver:
             if gb > 0.0:
                 cands.append(("rope_break", ga, gb, lambda X, V: rope_tension(p, self._stretch(X, V)[0], s_max)
                               - p.break_load))
+        name_taken, t_taken = self.taken
+        if self.prev is not None and abs(self.prev[0] - t_taken) <= _EPS_T:
+            cands = [c for c in cands if c[0] != name_taken]
         if not cands:
             return None
         # the earliest by linear interpolation of each function over the step
@@ -417,6 +425,7 @@ class Driver:
         t_e = self._locate(fn, t_end)
         if t_e is None:
             return None
+        self.taken = (name, t_e)
         X, V, _ = m.coords()
         self.ledger.advance(t_e, m.powers(t_e, X, V))  # the substep up to the event
         if name == "rope_break":
