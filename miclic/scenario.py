@@ -338,9 +338,16 @@ class Integration(_Validated):
                               doc="end = 'landed': ... and slower than this")
     detonation_delay: float = num(0.0, "s", ge=0.0, le=100.0,
                                   doc="end = 'landed': the run goes on this long after the section has landed")
+    contact_substeps: int = num(1, "1", ge=1, le=64, integer=True,
+                                doc="TMM: a step dt split into up to this many equal substeps (a power of 2) while a "
+                                    "ground contact is fast (1: off; docs/TMM.md, 'Contact substeps')")
+    contact_rate: float = num(0.35, "1", gt=0.0, le=2.0,
+                              doc="TMM contact substeps: the largest |lambda| h of a ground contact a substep takes")
 
     def validate(self):
         check(self.end in END_MODES, "integration.end", self.end, " or ".join(repr(m) for m in END_MODES))
+        n = self.contact_substeps
+        check(n & (n - 1) == 0, "integration.contact_substeps", n, "a power of 2 from 1 to 64")
 
 
 @dataclass(frozen=True)

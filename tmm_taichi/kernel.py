@@ -142,7 +142,22 @@ def func_substep_begin(b, info_f: ti.template(), info_i: ti.template(), thr: ti.
     if ctl[b, CT_MODE] == 0.0:
         dt = info_f[b, DT]
         tol = 1e-9 * dt
-        tg = (int(ctl[b, CT_K]) + 1) * dt
+        k = int(ctl[b, CT_K])
+        tg = (k + 1) * dt
+        nsub_max = info_i[b, NSUB_MAX]
+        if nsub_max > 1:
+            # contact substeps: the grid step split into the fewest of 2, 4, ... nsub_max equal parts in which
+            # the fastest ground contact of the last accepted (sub)step has |lambda| h <= SUB_RATE; the
+            # substep ends at the next of their ends after t (t is off them after a located event)
+            nsub = 1
+            rate = ctl[b, CT_GRATE] * dt
+            while nsub < nsub_max and rate > info_f[b, SUB_RATE] * nsub:
+                nsub *= 2
+            if nsub > 1:
+                hs = dt / nsub
+                j = int(ti.floor((t - k * dt) / hs + 1e-6)) + 1
+                if j < nsub:
+                    tg = k * dt + j * hs
         h = tg - t
         tbk = func_next_breakpoint(thr, b, npts, t, tol)
         if tbk < tg - tol:
@@ -470,6 +485,8 @@ def func_substep_end(g, q, rows, geo: ti.template(), info_f: ti.template(), info
         ctl[b, CT_K] = k
         for j in ti.static(range(N_LEDGER)):
             ctl[b, CT_W + j] = ctl[b, CT_W + j] + h / 6.0 * ctl[b, CT_WACC + j]
+        ctl[b, CT_GRATE] = ctl[b, CT_GRATE_ACC]  # the accepted (sub)step's contact rate sets the next one's length
+        ctl[b, CT_GRATE_ACC] = 0.0
         if kind == KIND_MICLIC and n == ntot and info_i[b, ARREST_ON] != 0 and ctl[b, CT_BROKEN] == 0.0:
             # the rope's largest stretch and its break, from the accepted state (docs/MODEL.md 4)
             stretch = dist - info_f[b, LSLACK]
@@ -535,7 +552,7 @@ def func_substep_end(g, q, rows, geo: ti.template(), info_f: ti.template(), info
         why = func_divergence(b, gap, geo, info_f, roc, ctl)
         bad = why != WHY_NONE
         tmax = info_f[b, TMAX]
-        max_iter = 5 * int(tmax / dt) + 10 * ntot + 1000
+        max_iter = (4 + info_i[b, NSUB_MAX]) * int(tmax / dt) + 10 * ntot + 1000  # (contact substeps included)
         ymin = 0.0
         if kind == KIND_MICLIC:
             ymin = geo.func_rocket_ymin(b, info_f, roc)
@@ -616,7 +633,8 @@ def func_simulate_group(g, rows, geo: ti.template(), info_f: ti.template(), info
                 if ctl[b, CT_FIN] == 0.0 and ctl[b, CT_VALID] == 0.0:
                     stale = True
             if stale:
-                geo.func_pass_loads(g, rows, nv, nmax, True, False, info_f, info_i, seg, scr, roc, ctl)
+                # (not counted in the contact rate: whether it runs depends on the neighbours)
+                geo.func_pass_loads(g, rows, nv, nmax, True, False, False, info_f, info_i, seg, scr, roc, ctl)
                 for q in range(lanes.LANES):
                     b = g * lanes.LANES + q
                     if ctl[b, CT_FIN] == 0.0 and ctl[b, CT_VALID] == 0.0:

@@ -37,8 +37,9 @@ scr and roc columns are in layout_spatial.py.
  DET_DELAY,  # end = landed: the run goes on this long after landing (the detonation delay), s
  BRAKE_F,  # arrest = brake: the force at which it pays out, N (0: the hysteretic rope)
  BRAKE_L,  # arrest = brake: the length it can pay out, m
- ) = range(52)
-N_INFO_F = 52
+ SUB_RATE,  # contact substeps: the largest |lambda| h of a ground contact a (sub)step takes, 1 (kernel.func_substep_begin)
+ ) = range(53)
+N_INFO_F = 53
 
 # info_i[b, :] -- int32 parameters
 (NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI,
@@ -47,8 +48,9 @@ N_INFO_F = 52
  EXP_I0, EXP_I1,  # 0-based first and last segment of the explosive section
  FAULT,    # a deliberate error of a test build (faults.py); 0 in every real run
  PAYOUT,   # 1: line.payout = "continuous" (the paying-out piece, docs/MODEL.md 4), 0: "discrete"
- ) = range(14)
-N_INFO_I = 14
+ NSUB_MAX,  # contact substeps: at most this many (sub)steps per step dt, a power of 2 (1: off)
+ ) = range(15)
+N_INFO_I = 15
 END_IMPACT, END_REST, END_LANDED = 0, 1, 2
 KIND_MICLIC, KIND_PINNED, KIND_PAD = 0, 1, 2  # KIND_PAD: an empty lane filling the last group
 
@@ -126,7 +128,11 @@ CT_PIECE_E = CT_PIECE + 9
 CT_EHAT = CT_PIECE_E + 5    # 3 columns: the piece's direction from P, kept while it is shorter than 1e-9 m
 CT_EVK = CT_EHAT + 3        # the event kind the (sub)step watches (EV_*; kernel.func_event_value)
 CT_LANDED = CT_EVK + 1      # end = landed: the explosive section has landed (1) or not (0)
-N_CTL = CT_LANDED + 1
+# contact substeps: the largest rate |lambda| (1/s) of a ground contact over the loads passes since the last
+# accepted (sub)step (CT_GRATE_ACC), and over those of the last accepted one (CT_GRATE: the next one's length)
+CT_GRATE_ACC = CT_LANDED + 1
+CT_GRATE = CT_LANDED + 2
+N_CTL = CT_LANDED + 3
 EV_NONE, EV_DEPLOY, EV_SLACK, EV_UNLOAD, EV_LOAD = range(5)
 
 # out[b, :] -- summary outputs (see miclic.outputs.SUMMARY); status codes below

@@ -28,6 +28,7 @@ from .lanes import func_col, func_lanes, func_max_lane, func_min_lane, func_set,
 from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
 from .layout_spatial import *  # noqa: F403
 from .rk4 import func_rk4_coeffs
+from .ground import func_contact_rate
 from .piece import func_no_piece, func_piece
 from .rocket import func_pull_coef, func_rope_tension, func_wind_at
 from .rocket_spatial import func_base_point, func_ground_force
@@ -106,13 +107,14 @@ def func_tail_load(g, q, rows, n, x, y, z, vx, vy, vz, info_f: ti.template(), in
 
 
 @ti.func
-def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template()):
+def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, want_rate, info_f: ti.template(), info_i: ti.template(), seg: ti.template(), scr: ti.template(), roc: ti.template(), ctl: ti.template()):
     """passes.func_pass_loads in space: the output points, the centroid load (gravity + the
     cross-flow aerodynamics on the air-relative velocity, with the wind at the centroid's
     height) and the point load at the output (ground, friction along the horizontal velocity;
     then the tail's pull-out or arrest). Writes each lane's tail and line energy to ctl CT_FW,
     the powers of the line's aerodynamic and ground loads to CT_PL, and with keep_points the
-    largest squared hinge speed to CT_VMAX2."""
+    largest squared hinge speed to CT_VMAX2; with want_rate the fastest ground contact's rate to
+    CT_GRATE_ACC."""
     l = func_lanes(info_f, g, LSEG)
     wx = func_lanes(info_f, g, WIND)
     wz = func_lanes(info_f, g, WINDZ)
@@ -187,6 +189,10 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, info_f: ti.temp
         if ylow < 0.0:  # rare: one lane at a time
             for q in ti.static(range(lanes.LANES)):
                 b = g * lanes.LANES + q
+                if want_rate and info_i[b, NSUB_MAX] > 1 and i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
+                    rate = func_contact_rate(oy[q], ovy[q], info_f[b, KGS], info_f[b, CGS], info_f[b, HC15],
+                                             0.25 * func_col(seg, r, SEG_MASS)[q])  # m / 4: a rod's free end
+                    ctl[b, CT_GRATE_ACC] = ti.max(ctl[b, CT_GRATE_ACC], rate)
                 if i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
                     f = func_ground_force(b, oy[q], ovx[q], ovy[q], ovz[q], info_f[b, KGS], info_f[b, CGS], info_f, info_i)
                     gx[q] = f[0]
@@ -415,4 +421,4 @@ def func_pass_forward(g, rows, nv, nmax, s, want_energy, info_f: ti.template(), 
         ctl[b, CT_FW + FW_ACC + 2] = aiz[q]
         if s == 3:
             ctl[b, CT_UNIT] = unit[q]
-    func_pass_loads(g, rows, nv, nmax, s == 3, want_energy, info_f, info_i, seg, scr, roc, ctl)
+    func_pass_loads(g, rows, nv, nmax, s == 3, want_energy, True, info_f, info_i, seg, scr, roc, ctl)
