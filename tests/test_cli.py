@@ -21,6 +21,7 @@ import miclic
 from conftest import run_cli as cli
 from conftest import short_line
 from miclic.loader import scenario_from_dict
+from figure_checks import assert_plotted
 
 
 def one_line_error(rc, err, expect):
@@ -55,7 +56,7 @@ def test_run_records_what_made_it_and_replaces_only_its_own_files(capsys, tmp_pa
     assert units["phi_1"] == "rad"
     flight = ("flight_path", "tension", "aoa", "velocity", "tail_acceleration", "segments")
     for png in flight:
-        assert (out / f"{png}.png").stat().st_size > 10_000
+        assert_plotted(out / f"{png}.png")
     # a second run into the same directory replaces exactly the first run's files
     rc, _, err = cli(capsys, "run", "validation_chain", "--set", "line.sections[0].length=5", "--set",
                      "outputs.phi_segments=[1, 5]", "--set", "integration.t_max=0.2", "-q", "--out", out)

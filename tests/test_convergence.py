@@ -17,6 +17,7 @@ import miclic
 from conftest import run_cli
 from sweeps.convergence import gci, report, run_study
 from sweeps.convergence import study as study_module
+from figure_checks import assert_plotted
 
 H5 = np.array([1.0, 0.5, 0.25, 0.125, 0.0625])
 SHORT = ["--set", "line.sections[0].length=20", "--set", "line.sections[1].length=10",
@@ -266,7 +267,7 @@ def test_the_command_flies_the_levels_and_writes_csv_json_png(capsys, tmp_path):
     rng = next(o for o in data["outputs"] if o["output"] == "range_m" and o["payout"] == "continuous")
     assert len(rng["values"]) == 3 and rng["kind"] in gci.KINDS and rng["step_check"]["difference"] is not None
     png = out / "convergence.png"
-    assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert_plotted(png)
     # into its own directory again: its files replaced; a directory of other files is refused
     rc, _, err = run_cli(capsys, "convergence", "baseline", *SHORT, "-o", out, "-q", "--no-plots")
     assert rc == 0, err

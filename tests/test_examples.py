@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from figure_checks import assert_plotted
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -35,6 +36,8 @@ def run_example(name, out, *extra):
     for rel in PROMISES[name]:
         path = out / rel
         assert path.is_file() and path.stat().st_size > 0, rel
+        if path.suffix == ".png":
+            assert_plotted(path)
     # nothing outside --out: the working directory holds only the output folder
     assert sorted(p.name for p in out.parent.iterdir()) == [out.name]
     return r.stdout

@@ -23,6 +23,7 @@ from sweeps.design import to_values, unit_latin_hypercube
 from sweeps.lane import LANE_LIMIT_M, lane_cleared
 from sweeps.lane_probability import LaneSpec, lane_probability, outcomes, wilson_interval
 from sweeps.lane_probability.analysis import convergence_sizes
+from figure_checks import assert_plotted
 
 
 # -- the interval ----------------------------------------------------------------------------
@@ -204,7 +205,7 @@ def test_a_small_study_gives_the_fraction_of_cleared_runs(study):
     np.testing.assert_allclose(again, df.set_index("sim_id")["laydown_offset_max_abs_m"].iloc[:8], atol=1e-9)
     assert (lines.groupby("sim_id")["point"].max() == 20).all()  # 20 segments of 1 m: 21 points
     for fig in ("lane_convergence.png", "lane_topview.png"):
-        assert (out / "figures" / fig).stat().st_size > 10_000
+        assert_plotted(out / "figures" / fig)
 
 
 def test_the_report_is_rewritten_from_the_table_without_flying(study, capsys, tmp_path):

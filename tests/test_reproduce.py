@@ -10,6 +10,7 @@ import pytest
 
 from miclic.cli import main
 from sweeps.reproduce import metrics, paper, sensitivity
+from figure_checks import assert_plotted
 
 FIGURES = ("fig3_timing", "fig4_angles", "fig5_aoa", "fig6_tension", "fig7_flight_paths", "fig8_tension_2_4",
            "fig9_velocity", "fig10_tail_acceleration", "sensitivity")
@@ -31,7 +32,7 @@ def test_quick_run_writes_page_and_figures(quick):
     assert rc == 0, stderr
     assert f"wrote {out / 'REPRODUCTION.md'}" in stdout
     for name in FIGURES:
-        assert (out / "figures" / f"repro_{name}.png").stat().st_size > 10_000, name
+        assert_plotted(out / "figures" / f"repro_{name}.png")
     page = (out / "REPRODUCTION.md").read_text()
     assert "Reduced run (`--quick`)" in page
     for name in FIGURES:

@@ -21,6 +21,7 @@ from sweeps.envelope import (axis_bound, best_designs, constraints, feasible, ma
                              quantity_grid)
 from sweeps.plots import plot_constraints, plot_laydown, plot_quantity_maps
 from sweeps.runner import assemble_rows
+from figure_checks import assert_plotted
 
 X, Y, BY = "launch.elevation_deg", "line.sections[0].linear_mass", "thrust"
 PROFILES = ["case 1 (neutral)", "case 4 (regressive)"]
@@ -261,6 +262,8 @@ def test_write_envelope_tables_and_figures_from_the_file(stored):
                  "sweep_laydown_far_m.png", "sweep_peak_arrest_force_N.png", "sweep_laydown.png",
                  "sweep_best_designs.png"):
         assert paths[name].is_file() and paths[name].stat().st_size > 0, name
+        if name.endswith(".png"):
+            assert_plotted(paths[name])
     best = pd.read_csv(paths["best_designs.csv"])
     assert len(best) == 6 and best[f"best_{X}"].tolist()[:2] == [40.0, 40.0] and math.isnan(best[f"best_{X}"][2])
     assert best["limited_by"].tolist()[:3] == ["aoa", "powered_tension+aoa", "rope_intact+powered_tension"]

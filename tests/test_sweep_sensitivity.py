@@ -22,6 +22,7 @@ from miclic.outputs import SUMMARY_KEYS
 from sweeps import storage
 from sweeps.design import points, to_values
 from sweeps.sensitivity import MAX_WIDTH, analyze, write_sensitivity
+from figure_checks import assert_plotted
 
 
 def write(tmp_path, text: str, name: str = "sweep.toml"):
@@ -468,7 +469,7 @@ def test_real_sweep_one_axis_has_s1_near_one_and_the_dummy_st_zero(one_axis_run)
     assert set(csv.output) == {"range_m", "flight_time_s"} and len(csv) == 4
     md = paths["sensitivity.md"].read_text()
     assert "256 runs (256 ok)" in md and "| thrust.scale |" in md
-    assert paths["sensitivity_range_m.png"].stat().st_size > 10_000
+    assert_plotted(paths["sensitivity_range_m.png"])
 
 
 def test_cli_rewrites_the_sensitivity_from_the_table(one_axis_run, tmp_path):
