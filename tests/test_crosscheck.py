@@ -178,7 +178,9 @@ def test_case_names():
 
 def test_default_cases_are_the_documented_ones():
     names = [c.name for c in cc.default_cases()]
-    assert names == ["chain_10", *cc.V3_CASES, *cc.V4_CASES, *cc.INPUT_CASES]
+    assert names == ["chain_10", *cc.V3_CASES, *cc.V4_CASES, *cc.INPUT_CASES, *cc.LANDED_CASES]
+    landed = cc.case_by_name("baseline_case1_landed")
+    assert landed.tolerance_set == "landed" and landed.scenario.integration.end == "landed"
     full_v4 = [cc.case_by_name(n) for n in cc.V4_CASES]
     assert all(c.scenario.cross_range and c.scenario.line.n_segments == 150 for c in full_v4)
     p = cc.case_by_name("baseline_case1_crosswind_profile").scenario.environment

@@ -14,7 +14,7 @@ the solvers; the solvers never import it.
 """
 
 from . import parallel
-from .cases import (INPUT_CASES, REST_ENSEMBLE, V3_CASES, V4_CASES, VARIANTS, Case, Ensemble, Variant, baseline_case,
+from .cases import (INPUT_CASES, LANDED_CASES, REST_ENSEMBLE, V3_CASES, V4_CASES, VARIANTS, Case, Ensemble, Variant, baseline_case,
                     case_by_name, chain_case, default_cases, flight_case, paper_case, quick_cases, uniform_ensemble)
 from .compare import (TABLE_COLUMNS, compare, compare_chain, compare_flight, compare_flight_histories,
                       compare_flight_summaries, event_times, max_history_difference)

@@ -45,10 +45,18 @@ VARIANTS: dict[str, Variant] = {
                             "a static pull-out force T_0 = 500 N (regularised by tanh(|v|/v_f))"),
     "slack": Variant({"arrest.slack_length": 5.0}, "an arresting rope with 5 m of slack (L_slack = 5 m)",
                      short_tolerance_set="slack_whip"),
-    "thrust_scale": Variant({"thrust.scale": 1.05}, "the motor 5 % above its table (thrust.scale = 1.05)"),
+    "thrust_scale": Variant({"thrust.scale": 1.05}, "the motor 5 % above its table (thrust.scale = 1.05)",
+                            short_tolerance_set="thrust_scale"),
     "rope_break": Variant({"arrest.break_load": 5.0e4},
                           "a break load of 50 kN, below the rope's 74 kN peak: the rope breaks during the arrest "
                           "and the tail flies free", tolerance_set="rope_break"),
+    # issue 33: the charge where it lies when fired (docs/MODEL.md 15), point by point (it converges)
+    "landed": Variant({"ground.model": "hunt_crossley", "arrest.model": "brake", "arrest.brake_force": 2.0e4,
+                       "arrest.brake_length": 25.0, "integration.end": "landed", "integration.t_max": 15.0,
+                       "integration.contact_substeps": 16},
+                      "the Hunt-Crossley ground, a 20 kN brake over 25 m (the arrest study's straightest) and the run "
+                      "on to the landed state (end = landed; TMM with contact substeps)",
+                      tolerance_set="landed"),
     "rest": Variant({"integration.end": "rest"},
                     "runs to rest (the chaotic rest phase): an ensemble of nearby launches, compared on the mean "
                     "and spread of rocket_rest_x_m and rest_time_s only"),
@@ -158,14 +166,17 @@ V4_CASES = ("baseline_case1_crosswind", "baseline_case1_crosswind_profile", "bas
 INPUT_CASES = ("baseline_case1_short", "baseline_case1_short_tailwind", "baseline_case1_short_headwind",
                "baseline_case1_short_static_force", "baseline_case1_short_slack", "baseline_case1_short_thrust_scale",
                "baseline_case1_short_crosswind_azimuth", "baseline_case1_rope_break", "baseline_case1_short_rest")
+#: Issue 33: where the charge lies when fired (docs/MODEL.md 15), on the full line, point by point.
+LANDED_CASES = ("baseline_case1_landed",)
 #: Model version 3 on the full line.
 V3_CASES = ("paper_case1", "paper_case2", "paper_case3", "paper_case4", "baseline_case1")
 
 
 def default_cases() -> list[Case]:
     """`miclic crosscheck`'s cases, those docs/CROSSCHECK.md quotes: chain N = 10, paper_2019 cases
-    1-4 and baseline case 1 (version 3), the version 4 flights, and issue 22.2's inputs."""
-    return [chain_case(10), *(case_by_name(n) for n in (*V3_CASES, *V4_CASES, *INPUT_CASES))]
+    1-4 and baseline case 1 (version 3), the version 4 flights, issue 22.2's inputs and issue 33's landed
+    flight."""
+    return [chain_case(10), *(case_by_name(n) for n in (*V3_CASES, *V4_CASES, *INPUT_CASES, *LANDED_CASES))]
 
 
 def quick_cases() -> list[Case]:

@@ -199,9 +199,28 @@ SET_OVERRIDES: dict[str, dict[str, Tolerance]] = {
         "x": _t("abs", 5.4e-2, unit="m", note=_BREAK + "8.1e-2 m; the rocket's x agrees to 1.2e-4 m until the break"),
         "y": _t("abs", 5.4e-3, unit="m", note=_BREAK + "7.8e-3 m"),
     },
+    "thrust_scale": {
+        "peak_tension_N": _t("rel", 4.3e-3, note="a spike at 1.165 s while the rope turns the rocket over (version 5); "
+                                                 "the reference's own step error, Exudyn 5e-4 against 2.5e-4 s: 2.7e-3 "
+                                                 "(24692 -> 24624 N, towards TMM's 24585.6 N, which moves by 1e-5 from "
+                                                 "1e-3 to 1.25e-4 s)"),
+        "peak_tension_powered_N": _t("rel", 4.3e-3, note="the same spike (under thrust)"),
+    },
+    "landed": {
+        "rocket_rest_x_m": _t("rel", 6.7e-5, note="the rocket's slide after its impact on the Hunt-Crossley ground; the "
+                                                  "reference's own step error, Exudyn 5e-4 against 2.5e-4 s: 9.4e-3 m "
+                                                  "(5.6e-5), towards TMM, which moves by 6.6e-5 m from 1e-3 to 1.25e-4 s"),
+        "laydown_far_m": _t("abs", 1.1e-2, unit="m", note="the rocket's slide (the line's far end follows it: the same "
+                                                          "1.1e-2 m); Exudyn alone moves it by 9.4e-3 m, as rocket_rest_x_m"),
+        "peak_tension_N": _t("rel", 1.4e-3, note="at 5.4735 s, as the rocket lands (its nose on the Hunt-Crossley "
+                                                 "ground jerks the line); Exudyn 5e-4 against 2.5e-4 s: 5.8e-4 (42612 -> "
+                                                 "42588 N, towards TMM's 42555 N, which moves by 2e-5 from 1e-3 to "
+                                                 "1.25e-4 s)"),
+        "x": _t("abs", 1.1e-2, unit="m", note="the rocket's slide on the ground after its impact, as rocket_rest_x_m"),
+    },
 }
 #: A set's base: its overrides apply on top of the base's (full line: none).
-SET_BASES = {"slack_whip": "short_line"}
+SET_BASES = {"slack_whip": "short_line", "thrust_scale": "short_line"}
 
 #: Where each set's measured values come from (TMM dt = 1e-3 s against Exudyn 5e-4 s, 2026-12-21).
 MEASURED_ON: dict[str, str] = {
@@ -231,6 +250,15 @@ MEASURED_ON: dict[str, str] = {
                    "and follows the break time, which the two solvers place 5e-4 s apart (3.9010 and 3.9005 s); the "
                    "rocket's x agrees to 1.2e-4 m until the break and drifts apart linearly after it. TMM alone moves "
                    "these quantities by more than the two solvers differ (the 'why' column)."),
+    "thrust_scale": ("Measured on baseline_case1_short_thrust_scale alone (the short line, the motor 5 % above its "
+                     "table), on top of the short line's set, with model version 5 (2026-12-22): its peak tension, a "
+                     "spike as the rope turns the rocket over, is where the reference is least converged in its step."),
+    "landed": ("Measured on baseline_case1_landed alone (the full line on the Hunt-Crossley ground, a 20 kN brake over "
+               "25 m, run on to the landed state at 8.183 s; TMM at 1e-3 s with contact substeps, Exudyn at 5e-4 s, "
+               "2026-12-22), on top of the full line's set: where its difference exceeds the full line's measured one. "
+               "Why: the rocket lands at 30 m/s and slides; its slide, which the line's far end follows, is where the "
+               "reference's step error shows (the 'why' column), while the landed time, the straightness and the "
+               "flight to the impact agree as closely as on the full line."),
 }
 
 
@@ -249,7 +277,9 @@ def tolerance_set(name: str) -> tuple[dict[str, Tolerance], dict[str, Tolerance]
 
 
 #: Each solver's own ledger residual (not a difference between them): an upper bound.
-RESIDUAL_BOUNDS = {"tmm": 2e-5, "exudyn": 3e-5}  # measured: TMM 1.0-1.7e-5 (docs/MODEL_NOTES.md), Exudyn 5.9-6.4e-6 at 5e-4 s
+#: Exudyn's: 3 x its largest at 5e-4 s with version 5 (3.6e-5 on baseline_case1_azimuth, 2026-12-22; 5.9-6.4e-6 with
+#: version 4): its own step error, fourth order (baseline_case1_crosswind: 2.6e-5 at 5e-4 s, 1.5e-6 at 2.5e-4 s)
+RESIDUAL_BOUNDS = {"tmm": 2e-5, "exudyn": 1.1e-4}  # TMM's is the project's mark: measured 1.0-1.9e-5 (docs/MODEL_NOTES.md)
 
 #: The chain's angles: TMM vs Kane (the same RK4 at the same step) and vs Exudyn (rad).
 CHAIN_TOLERANCES_RAD = {"kane": 1e-8, "exudyn": 1e-5}
