@@ -341,7 +341,7 @@ class Integration(_Validated):
     contact_substeps: int = num(1, "1", ge=1, le=64, integer=True,
                                 doc="TMM: a step dt split into up to this many equal substeps (a power of 2) while a "
                                     "ground contact is fast (1: off; docs/TMM.md, 'Contact substeps')")
-    contact_rate: float = num(0.35, "1", gt=0.0, le=2.0,
+    contact_rate: float = num(0.2, "1", gt=0.0, le=2.0,
                               doc="TMM contact substeps: the largest |lambda| h of a ground contact a substep takes")
 
     def validate(self):

@@ -13,9 +13,11 @@ from miclic.errors import ScenarioError
 HC = {"ground.model": "hunt_crossley"}
 
 
-def _scenario(dt=1e-3, substeps=1, rate=0.35, **over):
+def _scenario(dt=1e-3, substeps=1, rate=None, **over):
+    """baseline on the Hunt-Crossley ground; rate None: the default integration.contact_rate (0.2)."""
+    rate = {} if rate is None else {"integration.contact_rate": rate}
     return miclic.load_scenario("baseline", {**HC, "integration.dt": dt, "integration.contact_substeps": substeps,
-                                             "integration.contact_rate": rate, **over})
+                                             **rate, **over})
 
 
 #: baseline case 1 on the Hunt-Crossley ground: substeps on, off, off at dt / 8 (the reference), a steep
@@ -36,21 +38,23 @@ def flights():
     return {name: res.summary.iloc[k] for k, name in enumerate(FLIGHTS)}
 
 
-#: |on - fine| (m) measured 8e-6 (range), 7e-6 (far end), 4.3e-4 (near end: the whip, labelled as not converged
-#: pointwise); bounds 3x measured. Off misses them: 8e-6, 1.7e-4 and 6.6e-3 m
-CLOSE_TO_FINE = {"range_m": 2.5e-5, "laydown_far_m": 2.5e-5}
+#: |on - fine| (m) measured 5e-6 (range), 6e-6 (far end), 4.3e-4 (near end: the whip, labelled as not converged
+#: pointwise); bounds 3x measured. Off: 2e-6, 1.7e-4 and 6.6e-3 m (its range is as close: the impact comes before
+#: most of the landing)
+CLOSE_TO_FINE = {"range_m": 1.5e-5, "laydown_far_m": 1.8e-5}
 
 
 def test_substeps_close_the_ledger_of_the_hunt_crossley_ground_at_the_default_step(flights):
-    """On the Hunt-Crossley ground at dt = 1e-3 s the ledger's residual is 8.2e-4 without substeps and 1.7e-7 with
-    them (the mark is 2e-5; bound 3x measured), 4.4e-6 on a steep 55 deg launch whose line falls from 90 m, and
-    the far end of the lay-down is within 7e-6 m of the run at dt / 8 (1.7e-4 m off without).
+    """On the Hunt-Crossley ground at dt = 1e-3 s the ledger's residual is 8.2e-4 without substeps and 1.4e-8 with
+    them at the default rate 0.2 (the mark is 2e-5; bounds 3x measured), 5.4e-7 on a steep 55 deg launch whose
+    line falls from 90 m, and the far end of the lay-down is within 6e-6 m of the run at dt / 8 (1.7e-4 m off
+    without).
     Fails on: no substeps (the accepted step's rate not carried to the next: the 'off' numbers)."""
     on, off, fine = flights["on"], flights["off"], flights["fine"]
     assert on["status"] == off["status"] == fine["status"] == "ok"
     assert off["energy_residual_rel"] > 5e-4  # what there is to mend
-    assert on["energy_residual_rel"] <= 5e-7
-    assert flights["steep_on"]["status"] == "ok" and flights["steep_on"]["energy_residual_rel"] <= 1.2e-5
+    assert on["energy_residual_rel"] <= 4.5e-8
+    assert flights["steep_on"]["status"] == "ok" and flights["steep_on"]["energy_residual_rel"] <= 1.7e-6
     for key, bound in CLOSE_TO_FINE.items():
         assert abs(on[key] - fine[key]) <= bound, (key, on[key], fine[key])
     assert abs(off["laydown_far_m"] - fine["laydown_far_m"]) > 5 * CLOSE_TO_FINE["laydown_far_m"]
