@@ -386,3 +386,41 @@ def test_baseline_case_1_to_impact(payout):
     assert s["energy_residual_rel"] < 1e-4
     if payout == "continuous":
         assert abs(s["energy_pickup_J"]) < 1.0
+
+
+_REEVENT_PROBE = """
+import sys
+import reference_exudyn as rx
+from reference_exudyn import driver as rdriver
+from sweeps.crosscheck import cases as cc
+seen = []
+orig = rdriver.Driver._rope_event
+def spy(self, t_end, name, fn):
+    t_e = orig(self, t_end, name, fn)
+    seen.append((name, t_e))
+    if len(seen) > 500:
+        sys.exit("rope events: " + repr(seen[-3:]))
+    return t_e
+rdriver.Driver._rope_event = spy
+sc = cc.case_by_name("baseline_case1_crosswind").scenario
+import miclic
+res = rx.simulate(miclic.apply_overrides(sc, {"integration.t_max": 4.4}), history=True)
+print(res.summary["status"], len(seen), len(set(seen)))
+"""
+
+
+@pytest.mark.slow
+def test_a_located_rope_event_is_not_found_again_at_its_own_state():
+    """baseline_case1_crosswind with its history (as the cross-check flies it), through the arrest's first peak at
+    4.2448 s: three secant iterations leave the peak's ds/dt at about 1e-7 m/s there, above the 1e-9 at which a
+    function counts as zero, so the step that starts at the located state used to find the same peak again, at
+    the same state, for ever (the cross-check's stall on its version 5 cross-wind cases). Now each located event
+    is found once: the flight reaches t_max = 4.4 s with a few rope events, none repeated.
+    Fails on: the taken event not skipped (driver.Driver.taken unused: more than 500 events at 4.2448 s)."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", _REEVENT_PROBE], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    status, n, distinct = r.stdout.split()[-3:]
+    assert status == "t_max" and int(n) == int(distinct) and 0 < int(n) < 20

@@ -81,6 +81,27 @@ SHARED_DISCRETISATION = (
     "with `--segment-check`.")
 
 
+#: The tolerance sets other than the full line's, as docs/CROSSCHECK.md titles them (each listed where it differs).
+SET_TITLES = {"short_line": "Short line (20 m + 10 m, 30 segments)",
+              "slack_whip": "Short line with a slack rope (on top of the short line's set)",
+              "thrust_scale": "Short line, the motor 5 % up (on top of the short line's set)",
+              "rope_break": "Rope break (full line)",
+              "landed": "The landed state (full line, Hunt-Crossley ground, brake)"}
+
+
+def tolerance_set_sections(names=None) -> list[str]:
+    """The markdown lines of the tolerance sets `names` (default: every one of SET_TITLES with overrides)."""
+    from .tolerances import MEASURED_ON, SET_OVERRIDES
+
+    lines = []
+    for name in names or SET_TITLES:
+        if SET_OVERRIDES[name]:
+            lines += ["", f"### {SET_TITLES[name]}: where it differs", "", MEASURED_ON[name], "",
+                      "| quantity | measure | measured | tolerance | why |", "|---|---|---|---|---|"]
+            lines += [f"| {q} | {k} | {m} | {t} | {n} |" for q, k, m, t, n in tolerance_table(name)]
+    return lines
+
+
 def crosscheck_markdown(table: pd.DataFrame, runs=None, timing_df: pd.DataFrame | None = None,
                         figures: dict[str, str] | None = None, command: str = "miclic crosscheck",
                         step_study: pd.DataFrame | None = None, date: str | None = None,
@@ -149,13 +170,7 @@ def crosscheck_markdown(table: pd.DataFrame, runs=None, timing_df: pd.DataFrame 
     lines += ["## Tolerances", "", "### Full line (150 segments)", "", MEASURED_ON["full_line"], "",
               "| quantity | measure | measured | tolerance | note |", "|---|---|---|---|---|"]
     lines += [f"| {q} | {k} | {m} | {t} | {n} |" for q, k, m, t, n in tolerance_table("full_line")]
-    for name, title in (("short_line", "Short line (20 m + 10 m, 30 segments)"),
-                        ("slack_whip", "Short line with a slack rope (on top of the short line's set)"),
-                        ("rope_break", "Rope break (full line)")):
-        if SET_OVERRIDES[name]:
-            lines += ["", f"### {title}: where it differs", "", MEASURED_ON[name], "",
-                      "| quantity | measure | measured | tolerance | why |", "|---|---|---|---|---|"]
-            lines += [f"| {q} | {k} | {m} | {t} | {n} |" for q, k, m, t, n in tolerance_table(name)]
+    lines += tolerance_set_sections()
     lines += ["", "### Ensembles of runs to rest", "",
               f"Per quantity ({', '.join(ENSEMBLE_QUANTITIES)}): the means by Welch's t-test, the spreads by the "
               f"Brown-Forsythe test; a row passes with a two-sided p-value of at least {ENSEMBLE_ALPHA:g}, so the four "
