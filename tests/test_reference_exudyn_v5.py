@@ -403,8 +403,7 @@ def spy(self, t_end, name, fn):
     return t_e
 rdriver.Driver._rope_event = spy
 sc = cc.case_by_name("baseline_case1_crosswind").scenario
-import miclic
-res = rx.simulate(miclic.apply_overrides(sc, {"integration.t_max": 4.4}), history=True)
+res = rx.simulate(sc, history=True)
 print(res.summary["status"], len(seen), len(set(seen)))
 """
 
@@ -415,7 +414,8 @@ def test_a_located_rope_event_is_not_found_again_at_its_own_state():
     4.2448 s: three secant iterations leave the peak's ds/dt at about 1e-7 m/s there, above the 1e-9 at which a
     function counts as zero, so the step that starts at the located state used to find the same peak again, at
     the same state, for ever (the cross-check's stall on its version 5 cross-wind cases). Now each located event
-    is found once: the flight reaches t_max = 4.4 s with a few rope events, none repeated.
+    is found once: the flight reaches its impact (87 s of Exudyn) with a few rope events, none repeated. (Cut at
+    t_max = 4.4 s the same flight does not stall even without the mend: the chunks' ends move its rounding.)
     Fails on: the taken event not skipped (driver.Driver.taken unused: more than 500 events at 4.2448 s)."""
     import subprocess
     import sys
@@ -423,4 +423,4 @@ def test_a_located_rope_event_is_not_found_again_at_its_own_state():
     r = subprocess.run([sys.executable, "-c", _REEVENT_PROBE], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-2000:]
     status, n, distinct = r.stdout.split()[-3:]
-    assert status == "t_max" and int(n) == int(distinct) and 0 < int(n) < 20
+    assert status == "ok" and int(n) == int(distinct) and 0 < int(n) < 40
