@@ -49,7 +49,7 @@ def test_substeps_close_the_ledger_of_the_hunt_crossley_ground_at_the_default_st
     them at the default rate 0.2 (the mark is 2e-5; bounds 3x measured), 5.4e-7 on a steep 55 deg launch whose
     line falls from 90 m, and the far end of the lay-down is within 6e-6 m of the run at dt / 8 (1.7e-4 m off
     without).
-    Fails on: no substeps (the accepted step's rate not carried to the next: the 'off' numbers)."""
+    Fails on: no substeps (the contact rate not read where the step is chosen: the 'off' numbers)."""
     on, off, fine = flights["on"], flights["off"], flights["fine"]
     assert on["status"] == off["status"] == fine["status"] == "ok"
     assert off["energy_residual_rel"] > 5e-4  # what there is to mend

@@ -11,6 +11,8 @@ is stiff (its stiffness k (1 + (3/2) alpha delta_dot) is 61 k at 20 m/s)."""
 
 import taichi as ti
 
+from .layout import CGS, CT_GRATE, HC15, KGS
+
 
 @ti.func
 def func_normal(y, vy, k, c, a15):
@@ -29,3 +31,12 @@ def func_contact_rate(y, vy, k, c, a15, m_e):
     kn = k * (1.0 + a15 * ti.max(-vy, 0.0))
     cn = c - a15 * k * y
     return ti.sqrt(kn / m_e) + cn / m_e
+
+
+@ti.func
+def func_note_contact_rate(b, y, vy, m_seg, info_f: ti.template(), ctl: ti.template()):
+    """Contact substeps: the rate of simulation b's segment point at height y < 0 m moving at v_y m/s (its
+    segment m_seg kg, m_e = m_seg / 4: a rod's free end) raises ctl CT_GRATE, the largest since the lane's
+    last step length was chosen."""
+    rate = func_contact_rate(y, vy, info_f[b, KGS], info_f[b, CGS], info_f[b, HC15], 0.25 * m_seg)
+    ctl[b, CT_GRATE] = ti.max(ctl[b, CT_GRATE], rate)

@@ -147,10 +147,12 @@ def func_substep_begin(b, info_f: ti.template(), info_i: ti.template(), thr: ti.
         nsub_max = info_i[b, NSUB_MAX]
         if nsub_max > 1:
             # contact substeps: the grid step split into the fewest of 2, 4, ... nsub_max equal parts in which
-            # the fastest ground contact of the last accepted (sub)step has |lambda| h <= SUB_RATE; the
+            # the fastest ground contact of the last accepted (sub)step (and of its rejected secant attempts:
+            # the forward sweeps' passes since the last length was chosen here) has |lambda| h <= SUB_RATE; the
             # substep ends at the next of their ends after t (t is off them after a located event)
             nsub = 1
             rate = ctl[b, CT_GRATE] * dt
+            ctl[b, CT_GRATE] = 0.0
             while nsub < nsub_max and rate > info_f[b, SUB_RATE] * nsub:
                 nsub *= 2
             if nsub > 1:
@@ -485,8 +487,6 @@ def func_substep_end(g, q, rows, geo: ti.template(), info_f: ti.template(), info
         ctl[b, CT_K] = k
         for j in ti.static(range(N_LEDGER)):
             ctl[b, CT_W + j] = ctl[b, CT_W + j] + h / 6.0 * ctl[b, CT_WACC + j]
-        ctl[b, CT_GRATE] = ctl[b, CT_GRATE_ACC]  # the accepted (sub)step's contact rate sets the next one's length
-        ctl[b, CT_GRATE_ACC] = 0.0
         if kind == KIND_MICLIC and n == ntot and info_i[b, ARREST_ON] != 0 and ctl[b, CT_BROKEN] == 0.0:
             # the rope's largest stretch and its break, from the accepted state (docs/MODEL.md 4)
             stretch = dist - info_f[b, LSLACK]

@@ -128,11 +128,10 @@ CT_PIECE_E = CT_PIECE + 9
 CT_EHAT = CT_PIECE_E + 5    # 3 columns: the piece's direction from P, kept while it is shorter than 1e-9 m
 CT_EVK = CT_EHAT + 3        # the event kind the (sub)step watches (EV_*; kernel.func_event_value)
 CT_LANDED = CT_EVK + 1      # end = landed: the explosive section has landed (1) or not (0)
-# contact substeps: the largest rate |lambda| (1/s) of a ground contact over the loads passes since the last
-# accepted (sub)step (CT_GRATE_ACC), and over those of the last accepted one (CT_GRATE: the next one's length)
-CT_GRATE_ACC = CT_LANDED + 1
-CT_GRATE = CT_LANDED + 2
-N_CTL = CT_LANDED + 3
+# contact substeps: the largest rate |lambda| (1/s) of a ground contact in the forward sweeps' loads passes
+# since the lane last chose its (sub)step length (kernel.func_substep_begin, which reads and clears it)
+CT_GRATE = CT_LANDED + 1
+N_CTL = CT_LANDED + 2
 EV_NONE, EV_DEPLOY, EV_SLACK, EV_UNLOAD, EV_LOAD = range(5)
 
 # out[b, :] -- summary outputs (see miclic.outputs.SUMMARY); status codes below

@@ -34,7 +34,7 @@ from . import lanes
 from .lanes import func_col, func_lanes, func_max_lane, func_min_lane, func_set, func_vabs, func_vfill
 from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
 from .rk4 import func_rk4_coeffs
-from .ground import func_contact_rate, func_normal
+from .ground import func_normal, func_note_contact_rate
 from .piece import func_no_piece, func_piece
 from .rocket import func_base_point, func_pull_coef, func_rope_tension, func_wind_at
 
@@ -108,7 +108,7 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, want_rate, info
     the powers of the line's aerodynamic and ground loads, W, to ctl[b, CT_PL], [b, CT_PL + 1]
     (the energy ledger, docs/MODEL.md 12), and with keep_points the largest squared hinge speed
     to ctl CT_VMAX2 (the divergence bound, miclic.bounds); with want_rate (the forward sweep's passes)
-    the fastest ground contact's rate into ctl CT_GRATE_ACC (contact substeps, kernel.func_substep_begin)."""
+    the fastest ground contact's rate into ctl CT_GRATE (contact substeps, kernel.func_substep_begin)."""
     l = func_lanes(info_f, g, LSEG)
     wind = func_lanes(info_f, g, WIND)
     profiled = func_max_lane(func_lanes(info_f, g, WEXP)) > 0.0
@@ -166,11 +166,9 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, want_rate, info
         if ylow < 0.0:  # rare (1.2 % of segment evaluations in paper case 1): one lane at a time
             for q in ti.static(range(lanes.LANES)):
                 b = g * lanes.LANES + q
-                if want_rate and info_i[b, NSUB_MAX] > 1 and i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
-                    rate = func_contact_rate(oy[q], ovy[q], info_f[b, KGS], info_f[b, CGS], info_f[b, HC15],
-                                             0.25 * func_col(seg, r, SEG_MASS)[q])  # m / 4: a rod's free end
-                    ctl[b, CT_GRATE_ACC] = ti.max(ctl[b, CT_GRATE_ACC], rate)
                 if i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
+                    if want_rate and info_i[b, NSUB_MAX] > 1:
+                        func_note_contact_rate(b, oy[q], ovy[q], func_col(seg, r, SEG_MASS)[q], info_f, ctl)
                     nrm = func_normal(oy[q], ovy[q], info_f[b, KGS], info_f[b, CGS], info_f[b, HC15])
                     gy[q] = nrm
                     gx[q] = -info_f[b, MU] * nrm * ti.tanh(ovx[q] / info_f[b, VF])

@@ -28,7 +28,7 @@ from .lanes import func_col, func_lanes, func_max_lane, func_min_lane, func_set,
 from .layout import *  # noqa: F403 -- the column indices are the kernels' vocabulary
 from .layout_spatial import *  # noqa: F403
 from .rk4 import func_rk4_coeffs
-from .ground import func_contact_rate
+from .ground import func_note_contact_rate
 from .piece import func_no_piece, func_piece
 from .rocket import func_pull_coef, func_rope_tension, func_wind_at
 from .rocket_spatial import func_base_point, func_ground_force
@@ -114,7 +114,7 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, want_rate, info
     then the tail's pull-out or arrest). Writes each lane's tail and line energy to ctl CT_FW,
     the powers of the line's aerodynamic and ground loads to CT_PL, and with keep_points the
     largest squared hinge speed to CT_VMAX2; with want_rate the fastest ground contact's rate to
-    CT_GRATE_ACC."""
+    CT_GRATE."""
     l = func_lanes(info_f, g, LSEG)
     wx = func_lanes(info_f, g, WIND)
     wz = func_lanes(info_f, g, WINDZ)
@@ -189,11 +189,9 @@ def func_pass_loads(g, rows, nv, nmax, keep_points, want_energy, want_rate, info
         if ylow < 0.0:  # rare: one lane at a time
             for q in ti.static(range(lanes.LANES)):
                 b = g * lanes.LANES + q
-                if want_rate and info_i[b, NSUB_MAX] > 1 and i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
-                    rate = func_contact_rate(oy[q], ovy[q], info_f[b, KGS], info_f[b, CGS], info_f[b, HC15],
-                                             0.25 * func_col(seg, r, SEG_MASS)[q])  # m / 4: a rod's free end
-                    ctl[b, CT_GRATE_ACC] = ti.max(ctl[b, CT_GRATE_ACC], rate)
                 if i < nv[q] and gnd[q] != 0 and oy[q] < 0.0:
+                    if want_rate and info_i[b, NSUB_MAX] > 1:
+                        func_note_contact_rate(b, oy[q], ovy[q], func_col(seg, r, SEG_MASS)[q], info_f, ctl)
                     f = func_ground_force(b, oy[q], ovx[q], ovy[q], ovz[q], info_f[b, KGS], info_f[b, CGS], info_f, info_i)
                     gx[q] = f[0]
                     gy[q] = f[1]
