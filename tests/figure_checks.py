@@ -13,7 +13,8 @@ from matplotlib import image
 #: a pixel is coloured when its channels spread by more than this (0-1 scale): anti-aliased grey
 #: text spreads by < 0.02
 _CHROMA = 0.08
-#: the least coloured fraction of the image: one thin line across a 600 x 400 px axes is ~0.3 %
+#: the least coloured fraction of the image: one default line across a 600 x 400 px figure is 0.6 %
+#: (tests/test_figure_checks.py), a single marker with its legend entry 0.04 %
 MIN_COLOURED = 0.002
 
 

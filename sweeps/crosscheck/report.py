@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .tolerances import CHAIN_NOTE, tolerance_table
+from .tolerances import CHAIN_NOTE, MEASURED_ON, SET_OVERRIDES, tolerance_table
 from .timing import fitted_slopes
 
 
@@ -91,8 +91,6 @@ SET_TITLES = {"short_line": "Short line (20 m + 10 m, 30 segments)",
 
 def tolerance_set_sections(names=None) -> list[str]:
     """The markdown lines of the tolerance sets `names` (default: every one of SET_TITLES with overrides)."""
-    from .tolerances import MEASURED_ON, SET_OVERRIDES
-
     lines = []
     for name in names or SET_TITLES:
         if SET_OVERRIDES[name]:
@@ -113,7 +111,6 @@ def crosscheck_markdown(table: pd.DataFrame, runs=None, timing_df: pd.DataFrame 
     from reference_exudyn import exudyn_version
 
     from .ensemble import ENSEMBLE_ALPHA, ENSEMBLE_QUANTITIES
-    from .tolerances import MEASURED_ON, SET_OVERRIDES
 
     date = date or datetime.date.today().isoformat()
     n_fail = int((~table.passed).sum())
