@@ -10,8 +10,9 @@ SUMMARY: dict[str, tuple[str, str]] = {
     "range_m": ("m", "x of the rocket's centre of mass at the impact (base or nose at the ground): its distance along the lane"),
     "impact_z_m": ("m", "z of the rocket's centre of mass at the impact: its sideways offset from the lane's centre line (+ right)"),
     "flight_time_s": ("s", "time of the impact"),
-    "landed_time_s": ("s", "end = 'landed': when every point of the explosive section first lay within "
-                      "integration.landed_height of the ground and slower than landed_speed (NaN: never)"),
+    "landed_time_s": ("s", "end = 'landed': when every point of the explosive section began to lie within "
+                      "integration.landed_height of the ground and slower than landed_speed for landed_hold "
+                      "(NaN: never; the run ends landed_hold + detonation_delay later)"),
     "rest_time_s": ("s", "end = 'rest': time the run ended at rest (NaN for end = 'impact' or if never); ensemble number only"),
     "rocket_rest_x_m": ("m", "x of the rocket's centre of mass at the end of the run"),
     "peak_tension_N": ("N", "largest |f_1|, the force at the rocket base, sampled every step"),

@@ -332,12 +332,16 @@ class Integration(_Validated):
     impact_after: float = num(0.2, "s", ge=0.0, doc="ground impact counts only after this time")
     end: str = "impact"
     rest_energy: float = num(1.0, "J", gt=0.0, le=1e9, doc="end = 'rest': total kinetic energy below which the line lies still")
-    landed_height: float = num(0.05, "m", gt=0.0, le=10.0,
-                               doc="end = 'landed': every point of the explosive section at most this high")
+    landed_height: float = num(1.0, "m", gt=0.0, le=10.0,
+                               doc="end = 'landed': every point of the explosive section at most this high (default: "
+                                   "one default segment, the tallest 'tent' two rigid 1 m segments can stand; "
+                                   "docs/MODEL.md 15.3)")
     landed_speed: float = num(0.05, "m/s", gt=0.0, le=100.0,
                               doc="end = 'landed': ... and slower than this")
+    landed_hold: float = num(0.5, "s", gt=0.0, le=100.0,
+                             doc="end = 'landed': ... at every grid point for this long (a turnaround is no landing)")
     detonation_delay: float = num(0.0, "s", ge=0.0, le=100.0,
-                                  doc="end = 'landed': the run goes on this long after the section has landed")
+                                  doc="end = 'landed': the run goes on this long after the hold")
     contact_substeps: int = num(1, "1", ge=1, le=64, integer=True,
                                 doc="TMM: a step dt split into up to this many equal substeps (a power of 2) while a "
                                     "ground contact is fast (1: off; docs/TMM.md, 'Contact substeps')")

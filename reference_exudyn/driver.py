@@ -34,8 +34,9 @@ Model version 5 (docs/MODEL.md 4, 5):
 
 The project's additions (MODEL.md 15): the brake's changes of law are located like the rope's (its start
 at s = F_b / k_a and end at L_b + F_b / k_a on the loading line, its slack at s_p(s_max), the largest stretch,
-the return to s_max, the break load); end = "landed" records landed_time_s at the first grid point after the
-impact where the explosive section lies low and still (`_landed_end`) and stops the detonation delay later.
+the return to s_max, the break load); end = "landed" records landed_time_s where the explosive section,
+after the impact, begins to lie low and still at every grid point for the landing hold (`_landed_end`) and
+stops the hold and the detonation delay later.
 """
 
 from __future__ import annotations
@@ -257,10 +258,11 @@ class Driver:
         return True
 
     def _landed_end(self, t: float, X, V) -> bool:
-        """end = "landed" at a grid point after the impact: records landed_time_s at the first one where every
-        hinge point of the explosive section is at most landed_height above the ground and slower than
-        landed_speed; True once the detonation delay after it has passed (the first grid point at or after
-        landed_time_s + detonation_delay, as the TMM kernel ends)."""
+        """end = "landed" at a grid point after the impact: the explosive section is still when every hinge
+        point is at most landed_height above the ground and slower than landed_speed; it has landed once it
+        has been still at every grid point for landed_hold (landed_time_s: when that stillness began). True
+        at the first grid point at or after landed_time_s + landed_hold + detonation_delay, as the TMM kernel
+        ends."""
         it, rec = self.sc.integration, self.rec
         if math.isnan(rec.landed_time):
             pts = rec.explosive_points(X, V)
@@ -268,8 +270,13 @@ class Driver:
                 return False
             r, v = pts
             if float(r[:, 1].max()) <= it.landed_height and float(np.sqrt(np.einsum("ij,ij->i", v, v)).max()) < it.landed_speed:
-                rec.landed_time = t
-        return not math.isnan(rec.landed_time) and t >= rec.landed_time + it.detonation_delay - _EPS_T
+                if math.isnan(rec.still_since):
+                    rec.still_since = t
+                if t >= rec.still_since + it.landed_hold - _EPS_T:
+                    rec.landed_time = rec.still_since
+            else:
+                rec.still_since = math.nan
+        return not math.isnan(rec.landed_time) and t >= rec.landed_time + it.landed_hold + it.detonation_delay - _EPS_T
 
     def _out_of_bounds(self, t: float, X, V) -> bool:
         """Whether the accepted state at t leaves a divergence bound of miclic.bounds (speed of the rocket

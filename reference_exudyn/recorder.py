@@ -77,7 +77,8 @@ class Recorder:
         self.full_deploy_t = math.nan
         self.vy_full = math.nan
         self.impact: Impact | None = None  # once the base or the nose reached the ground
-        self.landed_time = math.nan  # s, end = "landed": the first grid point with the explosive section landed
+        self.landed_time = math.nan  # s, end = "landed": when the explosive section began to lie still for the hold
+        self.still_since = math.nan  # s, end = "landed": the grid time since which it has been still (NaN: moving)
         self.last = None  # (t, r_R, lowest of y_B, y_N, X) of the previous accepted state
         self.e0 = None
         self.drift = 0.0

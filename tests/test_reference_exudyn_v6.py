@@ -158,10 +158,11 @@ def test_brake_takes_its_force_times_the_length_paid_out():
 
 # -- 15.3 the landed end, and the three together against the TMM kernel ----------------------------------------
 SHORT = {"line.sections[0].length": 10.0, "line.sections[1].length": 5.0, "outputs.phi_segments": [1, 15]}
-#: baseline on a 10 m + 5 m line, the Hunt-Crossley ground, a 10 kN brake over 10 m (it runs out: the spring
-#: peaks at 47 kN), to the landed end: the impact at 1.82 s, landed at 2.72 s.
+#: baseline on a 10 m + 5 m line, the Hunt-Crossley ground, a 10 kN brake over 20 m (it runs out: the spring
+#: peaks at 45.6 kN), to the landed end: the impact at 2.24 s, landed at 3.03 s. (Over 10 m, as before the landing
+#: hold, the spring throws the line back behind the box: its 'landing' at 2.72 s was a turnaround.)
 LANDED = {**SHORT, "ground.model": "hunt_crossley", "arrest.model": "brake", "arrest.brake_force": 1e4,
-          "arrest.brake_length": 10.0, "integration.end": "landed", "integration.t_max": 6.0}
+          "arrest.brake_length": 20.0, "integration.end": "landed", "integration.t_max": 6.0}
 
 
 def landed_scenario(**over):
@@ -190,7 +191,6 @@ def landed_flight():
 
     def spy(self, t, X, V):
         seen.append((t, X.copy(), V.copy()))
-        del seen[:-3]
         return orig(self, t, X, V)
 
     rdriver.Driver._landed_end = spy
@@ -201,31 +201,33 @@ def landed_flight():
     return sc, res, seen
 
 
-def test_landed_end_stops_at_the_first_grid_point_where_the_charge_lies_still(landed_flight):
-    """MODEL.md 15.3: after the impact, the first grid point at which every hinge point of the explosive section is
-    at most 5 cm above the ground and slower than 5 cm/s is landed_time_s, the run ends there (delay 0), status ok,
-    and the lay-down outputs are those of that state; the grid point before it is not landed (both recomputed here
-    from the states). rest_time_s stays NaN.
-    Fails on: the speed test left out of the landed condition (landed at the impact's grid point), the lay-down
-    taken at the impact (interpolated as for end = impact), the rest test (kinetic energy < 1 J) ending an
-    end = landed run. (The first explosive point left out of the condition passes here: on this flight the
-    last point to settle is another one.)"""
+def test_landed_end_starts_where_the_charge_lies_still_for_the_hold(landed_flight):
+    """MODEL.md 15.3: after the impact, landed_time_s is the first grid point from which every hinge point of the
+    explosive section is at most landed_height above the ground and slower than 5 cm/s at every grid point for the
+    hold (0.5 s); the grid point before it is not; the run ends the hold later (delay 0), status ok, and the
+    lay-down outputs are those of that end state (all recomputed here from the states). rest_time_s stays NaN.
+    Fails on: the speed test left out of the landed condition (landed at the impact's grid point), the hold
+    ignored (the run ends at landed_time_s), the lay-down taken at the impact (interpolated as for end = impact),
+    the rest test (kinetic energy < 1 J) ending an end = landed run. (The first explosive point left out of the
+    condition passes here: on this flight the last point to settle is another one.)"""
     sc, res, seen = landed_flight
     s = res.summary
+    it = sc.integration
     assert s["status"] == "ok" and s["segments_deployed"] == 15
-    assert s["flight_time_s"] < s["landed_time_s"] == pytest.approx(s["end_time_s"], abs=1e-12)
+    assert s["flight_time_s"] < s["landed_time_s"]
+    assert s["end_time_s"] == pytest.approx(s["landed_time_s"] + it.landed_hold, abs=1e-9)
     assert math.isnan(s["rest_time_s"])
-    assert len(seen) >= 2  # the impact's grid point was looked at and not landed (13 m/s there)
-    (t_before, Xb, Vb), (t_l, Xl, Vl) = seen[-2:]
-    assert t_l == pytest.approx(s["landed_time_s"], abs=1e-12) and t_l - t_before == pytest.approx(res.dt, abs=1e-9)
-    h_l, v_l = sc.integration.landed_height, sc.integration.landed_speed
 
     def landed(X, V):
         pts, vel = _explosive(sc, X, V)
-        return bool(pts[:, 1].max() <= h_l and np.linalg.norm(vel, axis=1).max() < v_l)
+        return bool(pts[:, 1].max() <= it.landed_height and np.linalg.norm(vel, axis=1).max() < it.landed_speed)
 
-    assert landed(Xl, Vl) and not landed(Xb, Vb)
-    np.testing.assert_array_equal(res.final_X, Xl)
+    grid = {round(t / res.dt): (X, V) for t, X, V in seen}  # the last look at each grid point
+    k0, k1 = round(s["landed_time_s"] / res.dt), round(s["end_time_s"] / res.dt)
+    assert k0 - 1 in grid and not landed(*grid[k0 - 1])  # moving one step before
+    assert all(landed(*grid[k]) for k in range(k0, k1 + 1))  # still at every grid point of the hold
+    assert max(grid) == k1
+    np.testing.assert_array_equal(res.final_X, grid[k1][0])
     pts, _ = _explosive(sc, res.final_X, res.final_V)
     assert s["laydown_near_m"] == pytest.approx(pts[:, 0].min(), abs=1e-12)
     assert s["laydown_far_m"] == pytest.approx(pts[:, 0].max(), abs=1e-12)
@@ -237,17 +239,17 @@ def test_landed_end_stops_at_the_first_grid_point_where_the_charge_lies_still(la
 #: TMM (RK4, dt 1e-3 s) against Exudyn (5e-4 s) on LANDED: the measured differences and the bounds (3 x measured,
 #: rounded up). landed_time_s is a grid point of each solver, and TMM's grid is every second of Exudyn's.
 TMM_AGREEMENT = {
-    "landed_time_s": 1.5e-3,  # s; measured 5.0e-4 (2.718 against 2.7175 s)
-    "flight_time_s": 3.5e-5,  # rel; measured 1.2e-5
-    "range_m": 9e-5,  # rel; measured 2.9e-5
-    "laydown_near_m": 6e-4,  # m; measured 1.8e-4
-    "laydown_far_m": 6e-4,  # m; measured 1.8e-4
-    "laydown_straightness": 1.5e-8,  # 1; measured 4.3e-9
-    "laydown_max_height_m": 5e-8,  # m; measured 1.5e-8 (its highest point 3.6 mm below the ground)
-    "rocket_rest_x_m": 6e-4,  # m; measured 1.8e-4
-    "peak_arrest_force_N": 3e-7,  # rel; measured 8.2e-8 (46.68 kN)
-    "energy_arrest_J": 6e-5,  # rel; measured 1.9e-5 (115.36 kJ: F_b L_b = 100 kJ and the spring)
-    "energy_ground_J": 9e-4,  # rel; measured 2.9e-4 (22.6 kJ)
+    "landed_time_s": 1.5e-3,  # s; measured 5.0e-4 (3.028 against 3.0275 s)
+    "flight_time_s": 7e-5,  # rel; measured 2.2e-5
+    "range_m": 7.5e-5,  # rel; measured 2.4e-5
+    "laydown_near_m": 1.4e-3,  # m; measured 4.6e-4
+    "laydown_far_m": 1.4e-3,  # m; measured 4.6e-4
+    "laydown_straightness": 1e-10,  # 1; measured 2.7e-11
+    "laydown_max_height_m": 1e-11,  # m; measured 4.9e-13 (its highest point 3.7 mm below the ground; 3x is rounding)
+    "rocket_rest_x_m": 1.4e-3,  # m; measured 4.6e-4
+    "peak_arrest_force_N": 4e-7,  # rel; measured 1.2e-7 (45.64 kN)
+    "energy_arrest_J": 1.5e-7,  # rel; measured 4.4e-8 (200.0 kJ: F_b L_b = 200 kJ, the spring's energy returned)
+    "energy_ground_J": 1.7e-3,  # rel; measured 5.5e-4 (16.35 kJ)
 }
 RELATIVE = ("flight_time_s", "range_m", "peak_arrest_force_N", "energy_arrest_J", "energy_ground_J")
 
@@ -256,10 +258,11 @@ def test_landed_flight_agrees_with_the_tmm_kernel(landed_flight):
     """The three additions together (Hunt-Crossley ground, brake, landed end) on the short line, against the TMM
     kernel (dt 1e-3 s, as the cross-check runs it) on landed_time_s, the lay-down at that state, the impact and the
     brake's peak and work, within TMM_AGREEMENT (3 x the measured differences; docs/REFERENCES.md). Both solvers
-    see the brake go past its length (peak 46.7 kN) and the charge land straight (straightness 0.99999).
-    Fails on: the brake's plateau 1 % high (s_p(x) = x - 1.01 F_b / k_a: landed 6.5 ms earlier, and its work), the
-    Hunt-Crossley law with 3/2 alpha -> alpha (the impact 1.7e-4 s earlier, 9e-5 relative). (The landed test on
-    the whole line instead of the explosive section passes: on this flight the rope settles no later.)"""
+    see the brake go past its length (peak 45.6 kN) and the charge land straight (straightness 0.99998).
+    Fails on: the Hunt-Crossley law with 3/2 alpha -> alpha in the kernel (measured: landed 0.134 s earlier, range
+    4.1e-4 relative, the lay-down 7.6 mm short); the brake's plateau 1 % high changes its work F_b L_b by 1 %,
+    against the 1.5e-7 bound. (The landed test on the whole line instead of the explosive section passes: on this
+    flight the rope settles no later.)"""
     import tmm_taichi
 
     sc, res, _ = landed_flight
@@ -275,12 +278,12 @@ def test_landed_flight_agrees_with_the_tmm_kernel(landed_flight):
 @pytest.mark.slow
 def test_detonation_delay_ends_the_run_that_much_later(landed_flight):
     """MODEL.md 15.3: with integration.detonation_delay = 0.25 s the section lands at the same grid point and the
-    run ends 0.25 s after it (a whole number of steps), the lay-down taken there (the charge still on the ground).
-    Fails on: the delay ignored (the run ends at landed_time_s, 2.7175 s instead of 2.9675 s)."""
+    run ends 0.25 s after the hold (a whole number of steps), the lay-down taken there (the charge still on the
+    ground). Fails on: the delay ignored (the run ends at the hold's end, 0.25 s early)."""
     _, res0, _ = landed_flight
     res = rx.simulate(landed_scenario(**{"integration.detonation_delay": 0.25}), history=False)
-    s = res.summary
+    s, s_hold = res.summary, landed_scenario().integration.landed_hold
     assert s["status"] == "ok"
     assert s["landed_time_s"] == res0.summary["landed_time_s"]
-    assert s["end_time_s"] == pytest.approx(s["landed_time_s"] + 0.25, abs=1e-9)
+    assert s["end_time_s"] == pytest.approx(s["landed_time_s"] + s_hold + 0.25, abs=1e-9)
     assert s["laydown_max_height_m"] <= 0.05

@@ -114,22 +114,42 @@ def _landed(dt, **over):
 
 
 def test_landed_end_stops_where_the_explosive_section_lies_still():
-    """baseline case 1 on the Hunt-Crossley ground with a 20 kN brake over 25 m: the run ends at
-    landed_time_s (plus the detonation delay), every point of the charge within 5 cm of the
-    ground, and the lay-down is that state's."""
+    """baseline case 1 on the Hunt-Crossley ground with a 20 kN brake over 25 m: landed_time_s is
+    where the charge began to lie still, the run ends the hold (0.5 s) and the detonation delay
+    later, every point of the charge within 5 cm of the ground (this flight lays it flat), and the
+    lay-down is that state's."""
     scs = [_landed(1e-3), _landed(1e-3, **{"integration.detonation_delay": 0.5}),
            _landed(1e-3, **{"integration.end": "impact"})]
     res = tmm_taichi.simulate_batch(scs, history=True)
     landed, delayed, impact = res.summary.iloc
+    hold = scs[0].integration.landed_hold
     assert landed["status"] == "ok" and delayed["status"] == "ok"
-    assert impact["flight_time_s"] < landed["landed_time_s"] == landed["end_time_s"]
+    assert impact["flight_time_s"] < landed["landed_time_s"]
+    assert landed["end_time_s"] == pytest.approx(landed["landed_time_s"] + hold, abs=1e-9)
     assert delayed["landed_time_s"] == landed["landed_time_s"]
-    assert delayed["end_time_s"] == pytest.approx(landed["landed_time_s"] + 0.5, abs=1e-9)
+    assert delayed["end_time_s"] == pytest.approx(landed["landed_time_s"] + hold + 0.5, abs=1e-9)
     assert np.isnan(impact["landed_time_s"]) and np.isnan(landed["rest_time_s"])
     end = res.snapshots[0]["end"]
     charge = end[:101]  # the base and the 100 segment outputs of the charge
     assert charge[:, 1].max() <= 0.05 and landed["laydown_max_height_m"] <= 0.05
     assert landed["laydown_far_m"] == pytest.approx(charge[:, 0].max(), abs=1e-9)
+
+
+def test_a_turnaround_is_not_a_landing():
+    """A low launch (dual thrust, 22 deg, 8 kg/m) lands before the line is out and the rocket slides on,
+    dragging the whole line and paying out the brake; rocket and line stop together for an instant at
+    174.7 m and the brake's spring pulls them 12 m back. Every point is slower than 5 cm/s at that
+    turnaround for a few grid points, so a landed test without the hold (here a 2 ms hold) ends the run
+    there; with the default 0.5 s the charge lands where it stays (measured: far end 173.93 m at 5.08 s
+    against 162.26 m at 7.79 s; at l_s = 0.5 m, 162.23 m).
+    Fails on: the hold ignored (the landed state taken at the first still grid point)."""
+    over = {"thrust.case": 2, "launch.elevation_deg": 22.0, "line.sections[0].linear_mass": 8.0,
+            "integration.contact_substeps": 16, "outputs.phi_segments": [], "integration.t_max": 12.0}
+    scs = [_landed(1e-3, **over), _landed(1e-3, **over, **{"integration.landed_hold": 2e-3})]
+    held, instant = tmm_taichi.simulate_batch(scs).summary.iloc
+    assert held["status"] == "ok" and instant["status"] == "ok"
+    assert instant["laydown_far_m"] > 173.5 and instant["landed_time_s"] < 5.2
+    assert held["laydown_far_m"] == pytest.approx(162.26, abs=0.1) and held["landed_time_s"] > 7.0
 
 
 @pytest.mark.parametrize("over, message", [
@@ -142,6 +162,7 @@ def test_landed_end_stops_where_the_explosive_section_lies_still():
     ({"arrest.brake_length": -2.0}, "arrest.brake_length = -2.0 is invalid: must be a finite number >= 0"),
     ({"integration.landed_height": 0.0}, "integration.landed_height = 0.0 is invalid: must be a finite number > 0"),
     ({"integration.landed_speed": -1.0}, "integration.landed_speed = -1.0 is invalid: must be a finite number > 0"),
+    ({"integration.landed_hold": 0.0}, "integration.landed_hold = 0.0 is invalid: must be a finite number > 0"),
     ({"integration.end": "fired"}, "integration.end = 'fired' is invalid: must be 'impact' or 'rest' or 'landed'"),
 ])
 def test_bad_input_names_the_field_the_value_and_what_is_allowed(over, message):

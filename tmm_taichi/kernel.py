@@ -573,12 +573,20 @@ def func_substep_end(g, q, rows, geo: ti.template(), info_f: ti.template(), info
         if after and info_i[b, END_MODE] == END_REST:
             at_rest = geo.func_balance(g, q, rows, n, ctl[b, CT_MR], ctl[b, CT_JR], info_f, info_i, seg, scr, roc, ctl)[4] < info_f[b, REST_E]
         if after and info_i[b, END_MODE] == END_LANDED:
-            # end = landed: the first grid point after the impact where every point of the explosive
-            # section lies low and still; the run ends the detonation delay later
-            if ctl[b, CT_LANDED] == 0.0 and func_landed(g, q, rows, n, geo, info_f, info_i, roc, scr):
-                ctl[b, CT_LANDED] = 1.0
-                out[b, O_LANDED_T] = t
-            at_rest = ctl[b, CT_LANDED] != 0.0 and t >= out[b, O_LANDED_T] + info_f[b, DET_DELAY] - tol
+            # end = landed (docs/MODEL.md 15.3): the explosive section lies low and still at every grid
+            # point for the hold (a turnaround, where every point stops for an instant, is not a landing);
+            # landed_time_s is when that stillness began, the run ends the hold and the detonation delay later
+            if ctl[b, CT_LANDED] != LANDED_YES:
+                if func_landed(g, q, rows, n, geo, info_f, info_i, roc, scr):
+                    if ctl[b, CT_LANDED] == LANDED_NO:
+                        ctl[b, CT_LANDED] = LANDED_STILL
+                        ctl[b, CT_STILL] = t
+                    if t >= ctl[b, CT_STILL] + info_f[b, LAND_HOLD] - tol:
+                        ctl[b, CT_LANDED] = LANDED_YES
+                        out[b, O_LANDED_T] = ctl[b, CT_STILL]
+                else:
+                    ctl[b, CT_LANDED] = LANDED_NO
+            at_rest = ctl[b, CT_LANDED] == LANDED_YES and t >= out[b, O_LANDED_T] + info_f[b, LAND_HOLD] + info_f[b, DET_DELAY] - tol
         if bad:
             out[b, O_STATUS] = STATUS_DIVERGED
             out[b, O_WHY] = why

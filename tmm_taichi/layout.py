@@ -34,12 +34,13 @@ scr and roc columns are in layout_spatial.py.
  KGS, CGS,  # ground stiffness N/m and damping N s/m at a segment point: k_g l_s, c_g l_s (per metre of line)
  HC15,     # (3/2) alpha of the Hunt-Crossley ground, s/m (0: the linear law; ground.py)
  LAND_H, LAND_V,  # end = landed: every explosive point at most LAND_H m high and LAND_V m/s fast
- DET_DELAY,  # end = landed: the run goes on this long after landing (the detonation delay), s
+ LAND_HOLD,  # end = landed: ... at every grid point for this long, s
+ DET_DELAY,  # end = landed: the run goes on this long after the hold (the detonation delay), s
  BRAKE_F,  # arrest = brake: the force at which it pays out, N (0: the hysteretic rope)
  BRAKE_L,  # arrest = brake: the length it can pay out, m
  SUB_RATE,  # contact substeps: the largest |lambda| h of a ground contact a (sub)step takes, 1 (kernel.func_substep_begin)
- ) = range(53)
-N_INFO_F = 53
+ ) = range(54)
+N_INFO_F = 54
 
 # info_i[b, :] -- int32 parameters
 (NTOT, KIND, GROUND_ON, ARREST_ON, NPTS, HSLOT, HEVERY, NPHI,
@@ -127,11 +128,13 @@ PC_E, PC_KE, PC_MOM = 0, 1, 2  # CT_PIECE_E + : its energy J, kinetic energy J, 
 CT_PIECE_E = CT_PIECE + 9
 CT_EHAT = CT_PIECE_E + 5    # 3 columns: the piece's direction from P, kept while it is shorter than 1e-9 m
 CT_EVK = CT_EHAT + 3        # the event kind the (sub)step watches (EV_*; kernel.func_event_value)
-CT_LANDED = CT_EVK + 1      # end = landed: the explosive section has landed (1) or not (0)
+CT_LANDED = CT_EVK + 1      # end = landed: LANDED_NO (moving), LANDED_STILL (still since CT_STILL), LANDED_YES
+LANDED_NO, LANDED_STILL, LANDED_YES = 0.0, 1.0, 2.0
 # contact substeps: the largest rate |lambda| (1/s) of a ground contact in the forward sweeps' loads passes
 # since the lane last chose its (sub)step length (kernel.func_substep_begin, which reads and clears it)
 CT_GRATE = CT_LANDED + 1
-N_CTL = CT_LANDED + 2
+CT_STILL = CT_LANDED + 2    # end = landed: the grid time since which the explosive section has been still, s
+N_CTL = CT_LANDED + 3
 EV_NONE, EV_DEPLOY, EV_SLACK, EV_UNLOAD, EV_LOAD = range(5)
 
 # out[b, :] -- summary outputs (see miclic.outputs.SUMMARY); status codes below

@@ -147,7 +147,7 @@ def pack(scenarios: list[Scenario], history_of: list[int], n_lanes: int, spatial
         i[L.NPHI] = len(sc.outputs.phi_segments)
         i[L.END_MODE] = {"impact": L.END_IMPACT, "rest": L.END_REST, "landed": L.END_LANDED}[sc.integration.end]
         f[L.LAND_H], f[L.LAND_V] = sc.integration.landed_height, sc.integration.landed_speed
-        f[L.DET_DELAY] = sc.integration.detonation_delay
+        f[L.LAND_HOLD], f[L.DET_DELAY] = sc.integration.landed_hold, sc.integration.detonation_delay
         i[L.NSUB_MAX], f[L.SUB_RATE] = (1 if pinned else sc.integration.contact_substeps), sc.integration.contact_rate
         i[L.PAYOUT] = int(ln.payout == "continuous" and not pinned)
         i[L.EXP_I0], i[L.EXP_I1] = (k - 1 for k in ln.explosive_segments)
