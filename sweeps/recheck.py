@@ -45,8 +45,8 @@ def fly_again(defn: SweepDefinition, table: pd.DataFrame, k: int, finer: Callabl
               note: Callable[[str, bool], str], skip: tuple[str, ...] = (), arch: str | None = None,
               solver=None) -> dict[str, Any]:
     """Fly k of the sweep's points again with the overrides `finer(scenario)` and compare with
-    their rows: {"points", "sim_ids", "outputs": {key: {"max_abs", "max_rel", "sim_id", "unit",
-    "converged", "note"}}, "statuses"} (JSON-ready; `note(key, rest)`: how to read that
+    their rows: {"points", "sim_ids", "outputs": {key: {"max_abs", "median_abs", "max_rel", "sim_id",
+    "unit", "converged", "note"}}, "statuses"} (JSON-ready; the differences are absolute, in the unit; `note(key, rest)`: how to read that
     difference; `skip`: outputs not compared)."""
     from .design import build_scenarios, points
     from .runner import tmm_solver
@@ -71,7 +71,8 @@ def fly_again(defn: SweepDefinition, table: pd.DataFrame, k: int, finer: Callabl
         scale = np.maximum(np.abs(a), np.abs(b))
         rel = np.where(scale > 0, diff / np.where(scale > 0, scale, 1.0), 0.0)
         j = int(np.argmax(np.where(both, diff, -1.0)))
-        outputs[key] = {"max_abs": float(np.max(diff[both])), "max_rel": float(np.max(rel[both])),
+        outputs[key] = {"max_abs": float(np.max(diff[both])), "median_abs": float(np.median(diff[both])),
+                        "max_rel": float(np.max(rel[both])),
                         "sim_id": ids[j], "unit": SUMMARY[key][0],
                         "converged": not (rest and key in REST_PHASE), "note": note(key, rest)}
     statuses = {str(s): int(n) for s, n in summary["status"].value_counts().items()}
@@ -106,7 +107,8 @@ def format_report(result: dict[str, Any], name: str, how: str, limit: int = 6,
         unit = f" {o['unit']}" if o["unit"] not in ("", "1") else ""
         note = f"  ({o['note']})" if o.get("note") else ""
         side = f"; {beside_name} {other[key]['max_abs']:.3g}{unit}" if key in other else ""
-        lines.append(f"  {key}: {o['max_abs']:.3g}{unit} ({o['max_rel']:.2g} relative, sim {o['sim_id']}){side}{note}")
+        median = f", median {o['median_abs']:.3g}{unit}" if "median_abs" in o else ""  # sweep.json before 2026-12-22 lacks it
+        lines.append(f"  {key}: {o['max_abs']:.3g}{unit} ({o['max_rel']:.2g} relative, sim {o['sim_id']}{median}){side}{note}")
     if set(result["statuses"]) != {"ok"}:
         lines.append(f"  statuses of the runs flown again: {result['statuses']}")
     return "\n".join(lines)

@@ -49,7 +49,7 @@ def segment_check(defn: SweepDefinition, table: pd.DataFrame, k: int = DEFAULT_P
     """Fly k of the sweep's points at l_s / 2 (and 0.42 dt, `finer`) and compare with their rows.
 
     Returns {"points", "sim_ids", "segment_factor", "step_factor", "outputs": {key: {"max_abs",
-    "max_rel", "sim_id", "unit", "converged", "note"}}, "statuses"} (JSON-ready)."""
+    "median_abs", "max_rel", "sim_id", "unit", "converged", "note"}}, "statuses"} (JSON-ready)."""
     result = recheck.fly_again(defn, table, k, finer, reading, skip=SEGMENT_COUNTS, arch=arch, solver=solver)
     return {"points": result["points"], "sim_ids": result["sim_ids"], "segment_factor": SEGMENT_FACTOR,
             "step_factor": 1.0 / level_step(1.0, 1.0 / SEGMENT_FACTOR), "outputs": result["outputs"], "statuses": result["statuses"]}

@@ -37,7 +37,7 @@ def step_check(defn: SweepDefinition, table: pd.DataFrame, k: int = DEFAULT_POIN
                solver=None) -> dict[str, Any]:
     """Fly k of the sweep's points at a quarter of their step and compare with their rows.
 
-    Returns {"points", "sim_ids", "step_factor", "outputs": {key: {"max_abs", "max_rel", "sim_id",
+    Returns {"points", "sim_ids", "step_factor", "outputs": {key: {"max_abs", "median_abs", "max_rel", "sim_id",
     "unit", "converged", "note"}}, "statuses"} (JSON-ready; `note`: how to read that difference,
     see `reading`)."""
     result = fly_again(defn, table, k, lambda sc: {"integration.dt": sc.integration.dt / STEP_FACTOR}, reading,

@@ -51,7 +51,8 @@ def test_the_finer_flights_halve_the_segment_and_the_step_and_skip_the_segment_c
     assert res["outputs"]["range_m"]["max_abs"] == 0.5 and res["outputs"]["range_m"]["sim_id"] == 0
     text = segment_check.format_report(res, step={"outputs": {"range_m": {"max_abs": 1.5e-4}}})
     assert text.startswith("segment check: 3 points flown again at l_s/2 and dt x 0.42 (sim_ids 0, 2, 3)")
-    assert "range_m: 0.5 m (0.024 relative, sim 0); step check 0.00015 m" in text
+    assert res["outputs"]["range_m"]["median_abs"] == 0.25  # |20.5 - 20|, |21 - 21|, |22.25 - 22|
+    assert "range_m: 0.5 m (0.024 relative, sim 0, median 0.25 m); step check 0.00015 m" in text
 
 
 def test_a_sweep_records_its_segment_check_beside_its_step_check(sweep_file, tmp_path, capsys):

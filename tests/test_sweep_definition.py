@@ -130,6 +130,20 @@ def test_thrust_axis_takes_eng_files(tmp_path):
     assert scen[1].thrust.thrust_N == (9000.0, 11000.0)
 
 
+@pytest.mark.parametrize("name", ["sweep_default", "sweep_crosswind", "sweep_lane_probability"])
+def test_the_design_studies_fly_the_fielded_state(name):
+    """docs/SWEEPS.md, "The fielded state": the default, cross-wind and lane studies report where the charge
+    lies when fired (the Hunt-Crossley ground, the arrest study's 20 kN brake over 25 m, the landed end with its
+    hold, the contact substeps), all three the same, on every point; baseline itself keeps the impact end."""
+    defn = sweeps.load_sweep(name)
+    sc = build_scenarios(defn, points(defn).iloc[[0, -1]])
+    for s in sc:
+        assert (s.ground.model, s.arrest.model, s.arrest.brake_force, s.arrest.brake_length) == ("hunt_crossley", "brake", 2e4, 25.0)
+        assert (s.integration.end, s.integration.contact_substeps, s.integration.dt) == ("landed", 16, 1e-3)
+        assert s.integration.landed_hold == 0.5 and s.integration.landed_height == s.line.segment_length == 1.0
+    assert miclic.load_scenario("baseline").integration.end == "impact"
+
+
 def test_definition_is_stored_as_json():
     defn = sweeps.load_sweep("sweep_default")
     d = defn.to_dict()
