@@ -279,6 +279,12 @@ class SweepDefinition:
     def base_scenario(self) -> Scenario:
         return apply_overrides(miclic.load_scenario(self.base_path), dict(self.fixed), self.base_dir)
 
+    def laydown_state(self) -> str:
+        """Which state the sweep's lay-down outputs describe, for titles: the charge at rest (end = landed,
+        docs/MODEL.md 15.3), after the rest phase (end = rest) or at the rocket's impact."""
+        end = self.base_scenario().integration.end
+        return {"landed": "at rest (landed)", "rest": "after the rest phase"}.get(end, "at the impact")
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready description (stored in every Parquet file's metadata)."""
         return {

@@ -60,7 +60,7 @@ def write_crosswind(df: pd.DataFrame, out_dir: str | Path, defn: SweepDefinition
         lines = top_view_lines(df, defn, arch)
         jobs["crosswind_top_view.png"] = lambda p: plot_top_view(
             lines, spec.max_laydown_offset_abs_m, path=p,
-            title="The laid line seen from above at the impact (one design per profile, best still-air elevation)")
+            title=f"The laid line seen from above {defn.laydown_state()} (one design per profile, best still-air elevation)")
     for name, draw in jobs.items():
         plt.close(draw(figures / name))
         paths[name] = figures / name

@@ -83,7 +83,7 @@ def write_lane_probability(results: pd.DataFrame | str | Path, out_dir: str | Pa
         shown = lines["sim_id"].nunique()
         paths["lane_topview.png"] = fdir / "lane_topview.png"
         fig = plot_topview(lines, outcome, spec.max_offset_m, spec.min_far_m, path=paths["lane_topview.png"],
-                           title=f"sweep '{defn.name}': the first {shown} of {iv.n} lay-downs, seen from above")
+                           title=f"sweep '{defn.name}': the first {shown} of {iv.n} lay-downs {defn.laydown_state()}, seen from above")
         plt.close(fig)
         refly = refly or _refly_check(df, lines)
     paths["probability.md"].write_text(markdown(result, defn, lines, refly), encoding="utf-8")
