@@ -283,7 +283,7 @@ class SweepDefinition:
         """Which state the sweep's lay-down outputs describe, for titles: the charge at rest (end = landed,
         docs/MODEL.md 15.3), after the rest phase (end = rest) or at the rocket's impact."""
         end = self.base_scenario().integration.end
-        return {"landed": "at rest (landed)", "rest": "after the rest phase"}.get(end, "at the impact")
+        return {"landed": "at rest on the ground", "rest": "after the rest phase"}.get(end, "at the impact")
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready description (stored in every Parquet file's metadata)."""
