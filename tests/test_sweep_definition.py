@@ -141,7 +141,9 @@ def test_the_design_studies_fly_the_fielded_state(name):
         assert (s.ground.model, s.arrest.model, s.arrest.brake_force, s.arrest.brake_length) == ("hunt_crossley", "brake", 2e4, 25.0)
         assert (s.integration.end, s.integration.contact_substeps, s.integration.dt) == ("landed", 16, 1e-3)
         assert s.integration.landed_hold == 0.5 and s.integration.landed_height == s.line.segment_length == 1.0
+    assert defn.laydown_state() == "at rest on the ground"  # what the top views' titles say
     assert miclic.load_scenario("baseline").integration.end == "impact"
+    assert sweeps.load_sweep("sweep_uncertainty_lhs").laydown_state() == "at the impact"
 
 
 def test_definition_is_stored_as_json():
