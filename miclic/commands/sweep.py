@@ -176,6 +176,9 @@ def main(args: argparse.Namespace) -> int:
             from sweeps.lane_probability.analysis import describe_far
             print(f"  lane: |z| <= {defn.lane.max_offset_m:g} m, {describe_far(defn.lane)}; {defn.lane.confidence:.0%} "
                   f"Wilson interval; top view of {min(defn.lane.topview_runs, defn.n_runs)} runs flown again")
+        if defn.fixed:  # the sweep file's [set] and --set: every point flies them
+            print("  fixed: " + ", ".join(f"{k} = {v!r}" for k, v in defn.fixed))
+        print(f"  lay-down outputs {defn.laydown_state()}")
         print("valid; nothing run (--dry-run)")
         return 0
 
