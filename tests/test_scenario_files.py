@@ -50,12 +50,13 @@ def test_a_file_neither_complete_nor_based_on_is_one_line(tmp_path, text, messag
 
 
 def test_shipped_scenarios_are_complete_and_load():
-    for name in ("baseline", "paper_2019", "validation_chain"):
+    for name in ("baseline", "fielded", "paper_2019", "validation_chain"):
         assert miclic.load_scenario(name).name == name
 
 
 @pytest.mark.parametrize("name, overrides", [
     ("baseline", {}),
+    ("fielded", {}),  # based_on baseline: written out complete
     ("paper_2019", {"thrust.case": 2, "thrust.scale": 1.05, "environment.atmosphere": "isa",
                     "line.sections[0].linear_mass": 6.25, "arrest.break_load": 8e4}),
     ("validation_chain", {"line.sections[0].length": 7.0, "outputs.phi_segments": [1, 7]}),

@@ -104,7 +104,7 @@ def test_cli_rejects_a_bad_sweep_file_before_running(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
     rc, stdout, _ = run_cli(capsys, "sweep", "--dry-run", "-o", tmp_path / "dry")  # not ./results: it is probed
     assert rc == 0 and "2788 runs" in stdout and "valid; nothing run" in stdout
-    assert "integration.end = 'landed'" in stdout and "lay-down outputs at rest on the ground" in stdout
+    assert "(base fielded)" in stdout and "lay-down outputs at rest on the ground" in stdout
 
 
 def test_cli_crosscheck_compares_a_diverged_run_too(sweep_file, tmp_path, capsys):

@@ -45,7 +45,7 @@ def test_default_sweep_has_2788_runs_over_the_documented_axes():
     assert lam.values == tuple(5.0 + 0.25 * k for k in range(17))  # 9.0 included despite rounding
     assert len(points(defn)) == 2788
     assert sweeps.load_sweep("default").fingerprint == defn.fingerprint  # short name
-    assert defn.base == "baseline" and defn.base_scenario().pullout.beta == 0.5
+    assert defn.base == "fielded" and defn.base_scenario().pullout.beta == 0.5  # baseline where the charge lies when fired
     env = defn.envelope
     assert env.objective == "laydown_far_m" and env.sense == "max"
     assert (env.max_peak_tension_powered_N, env.max_peak_arrest_force_N, env.max_abs_aoa_deg,
@@ -134,8 +134,10 @@ def test_thrust_axis_takes_eng_files(tmp_path):
 def test_the_design_studies_fly_the_fielded_state(name):
     """docs/SWEEPS.md, "The fielded state": the default, cross-wind and lane studies report where the charge
     lies when fired (the Hunt-Crossley ground, the arrest study's 20 kN brake over 25 m, the landed end with its
-    hold, the contact substeps), all three the same, on every point; baseline itself keeps the impact end."""
+    hold, the contact substeps), all three from the shipped scenario `fielded`, on every point; baseline itself
+    keeps the impact end."""
     defn = sweeps.load_sweep(name)
+    assert defn.base == "fielded"
     sc = build_scenarios(defn, points(defn).iloc[[0, -1]])
     for s in sc:
         assert (s.ground.model, s.arrest.model, s.arrest.brake_force, s.arrest.brake_length) == ("hunt_crossley", "brake", 2e4, 25.0)
