@@ -576,17 +576,16 @@ def func_substep_end(g, q, rows, geo: ti.template(), info_f: ti.template(), info
             # end = landed (docs/MODEL.md 15.3): the explosive section lies low and still at every grid
             # point for the hold (a turnaround, where every point stops for an instant, is not a landing);
             # landed_time_s is when that stillness began, the run ends the hold and the detonation delay later
-            if ctl[b, CT_LANDED] != LANDED_YES:
+            if ctl[b, CT_LANDED] == 0.0:
                 if func_landed(g, q, rows, n, geo, info_f, info_i, roc, scr):
-                    if ctl[b, CT_LANDED] == LANDED_NO:
-                        ctl[b, CT_LANDED] = LANDED_STILL
+                    if ctl[b, CT_STILL] == 0.0:  # grid times after the impact are > 0
                         ctl[b, CT_STILL] = t
                     if t >= ctl[b, CT_STILL] + info_f[b, LAND_HOLD] - tol:
-                        ctl[b, CT_LANDED] = LANDED_YES
+                        ctl[b, CT_LANDED] = 1.0
                         out[b, O_LANDED_T] = ctl[b, CT_STILL]
                 else:
-                    ctl[b, CT_LANDED] = LANDED_NO
-            at_rest = ctl[b, CT_LANDED] == LANDED_YES and t >= out[b, O_LANDED_T] + info_f[b, LAND_HOLD] + info_f[b, DET_DELAY] - tol
+                    ctl[b, CT_STILL] = 0.0
+            at_rest = ctl[b, CT_LANDED] != 0.0 and t >= out[b, O_LANDED_T] + info_f[b, LAND_HOLD] + info_f[b, DET_DELAY] - tol
         if bad:
             out[b, O_STATUS] = STATUS_DIVERGED
             out[b, O_WHY] = why

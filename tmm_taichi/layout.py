@@ -128,12 +128,11 @@ PC_E, PC_KE, PC_MOM = 0, 1, 2  # CT_PIECE_E + : its energy J, kinetic energy J, 
 CT_PIECE_E = CT_PIECE + 9
 CT_EHAT = CT_PIECE_E + 5    # 3 columns: the piece's direction from P, kept while it is shorter than 1e-9 m
 CT_EVK = CT_EHAT + 3        # the event kind the (sub)step watches (EV_*; kernel.func_event_value)
-CT_LANDED = CT_EVK + 1      # end = landed: LANDED_NO (moving), LANDED_STILL (still since CT_STILL), LANDED_YES
-LANDED_NO, LANDED_STILL, LANDED_YES = 0.0, 1.0, 2.0
+CT_LANDED = CT_EVK + 1      # end = landed: the explosive section has landed (1) or not (0)
 # contact substeps: the largest rate |lambda| (1/s) of a ground contact in the forward sweeps' loads passes
 # since the lane last chose its (sub)step length (kernel.func_substep_begin, which reads and clears it)
 CT_GRATE = CT_LANDED + 1
-CT_STILL = CT_LANDED + 2    # end = landed: the grid time since which the explosive section has been still, s
+CT_STILL = CT_LANDED + 2    # end = landed: the grid time since which the explosive section has been still, s (0: moving)
 N_CTL = CT_LANDED + 3
 EV_NONE, EV_DEPLOY, EV_SLACK, EV_UNLOAD, EV_LOAD = range(5)
 
