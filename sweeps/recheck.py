@@ -107,8 +107,8 @@ def format_report(result: dict[str, Any], name: str, how: str, limit: int = 6,
         unit = f" {o['unit']}" if o["unit"] not in ("", "1") else ""
         note = f"  ({o['note']})" if o.get("note") else ""
         side = f"; {beside_name} {other[key]['max_abs']:.3g}{unit}" if key in other else ""
-        median = f", median {o['median_abs']:.3g}{unit}" if "median_abs" in o else ""  # sweep.json before 2026-12-22 lacks it
-        lines.append(f"  {key}: {o['max_abs']:.3g}{unit} ({o['max_rel']:.2g} relative, sim {o['sim_id']}{median}){side}{note}")
+        lines.append(f"  {key}: {o['max_abs']:.3g}{unit} ({o['max_rel']:.2g} relative, sim {o['sim_id']}, "
+                     f"median {o['median_abs']:.3g}{unit}){side}{note}")
     if set(result["statuses"]) != {"ok"}:
         lines.append(f"  statuses of the runs flown again: {result['statuses']}")
     return "\n".join(lines)

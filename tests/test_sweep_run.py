@@ -163,12 +163,12 @@ def test_step_check_says_which_differences_are_not_a_step_error():
     assert step_check.reading("rocket_rest_x_m", rest=False) == ""  # ended at the impact: a plain output
 
     def out(key):
-        return {"max_abs": 0.5, "max_rel": 0.01, "sim_id": 3, "unit": "m", "converged": True,
+        return {"max_abs": 0.5, "median_abs": 0.25, "max_rel": 0.01, "sim_id": 3, "unit": "m", "converged": True,
                 "note": step_check.reading(key, rest=False)}
 
     text = step_check.format_report({"points": 1, "sim_ids": [3], "step_factor": 4, "statuses": {"ok": 1},
                                      "outputs": {k: out(k) for k in ("range_m", "laydown_near_m")}})
     lines = {line.split(":")[0].strip(): line for line in text.splitlines()[1:]}
-    assert lines["range_m"].endswith("sim 3)")
+    assert lines["range_m"].endswith("sim 3, median 0.25 m)")
     assert lines["laydown_near_m"].endswith("(moved by the line's slack whip at the impact: slow to converge in dt, "
                                             "docs/MODEL_NOTES.md)")
