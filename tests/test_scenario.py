@@ -107,7 +107,7 @@ def test_unknown_toml_keys_and_tables(tmp_path):
     bad.write_text('[rocket\nmass = 60.0\n')
     with pytest.raises(ScenarioError, match="not valid TOML"):
         miclic.load_scenario(bad)
-    with pytest.raises(ScenarioError, match="TOML file or one of baseline, paper_2019"):
+    with pytest.raises(ScenarioError, match="TOML file or one of baseline, fielded, paper_2019"):
         miclic.load_scenario("no_such_scenario")
 
 
